@@ -1,0 +1,78 @@
+"""`ankle-design analyze`: one design over the crank cycle, as text or one JSON object."""
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+
+from formulation.cycle import analyze
+from formulation.design import Design, ExternalLoad, LinkLengths
+
+PAPER_LENGTHS_MM = (280.0, 104.0, 235.0, 164.0)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    d = ExternalLoad()
+    parser.add_argument("--lengths", nargs="+", type=float, default=list(PAPER_LENGTHS_MM),
+                        metavar="MM", help="r1 r2 r3 r4: ground, crank, coupler, rocker, mm "
+                        "(default: the paper's %(default)s)")
+    parser.add_argument("--points", type=int, default=360,
+                        help="crank angles over one turn (default: %(default)s)")
+    parser.add_argument("--load", type=float, default=d.force_n, metavar="N",
+                        help="external load F_E on the rocker, N (default: %(default).2f, the "
+                        "foot + shank weight of the 150 kg subject)")
+    parser.add_argument("--load-arm", type=float, default=1000 * d.arm_m, metavar="MM",
+                        help="arm r_E of F_E from the rocker pivot O4 along the rocker, mm "
+                        "(default: %(default)s)")
+    parser.add_argument("--load-direction", type=float, default=d.direction_deg, metavar="DEG",
+                        help="direction of F_E from +X2, degrees (default: %(default)s, down)")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def design_from_args(args) -> Design:
+    if len(args.lengths) != 4:
+        raise ValueError(f"--lengths = {args.lengths}: expected 4 lengths r1 r2 r3 r4 in mm, "
+                         f"got {len(args.lengths)}")
+    load = ExternalLoad(force_n=args.load, direction_deg=args.load_direction,
+                        arm_m=args.load_arm / 1000.0)
+    return Design(lengths=LinkLengths.from_mm(*args.lengths), load=load)
+
+
+def _round_list(a, nd=6):
+    return [round(float(v), nd) for v in np.asarray(a)]
+
+
+def run(args) -> int:
+    if args.points < 4:
+        raise ValueError(f"--points = {args.points}: expected a whole number >= 4")
+    result = analyze(design_from_args(args), points=args.points)
+    summary = result.summary()
+    if args.json:
+        summary["cycle"] = {
+            "theta2_deg": _round_list(result.theta2_deg),
+            "theta3_deg": _round_list(result.theta3_deg),
+            "theta4_deg": _round_list(result.theta4_deg),
+            "gamma_deg": _round_list(result.gamma_deg),
+            "input_torque_nm": _round_list(result.input_torque_nm, 9),
+        }
+        print(json.dumps(summary))
+        return 0
+    s = summary
+    lo, hi = s["rocker_extremes_deg"]
+    ilo, ihi = s["rocker_extremes_interior_deg"]
+    g_lo, g_hi = s["transmission_angle_extremes_deg"]
+    print(f"lengths r1..r4        {' / '.join(f'{v:g}' for v in s['lengths_mm'])} mm ({s['grashof']})")
+    print(f"rocker range          {s['rocker_range_deg']:.4f} deg (dead centres, exact)")
+    print(f"rocker extremes       {lo:.4f} .. {hi:.4f} deg (eqs 8-9: theta4 from +X2)")
+    print(f"                      {ilo:.4f} .. {ihi:.4f} deg (interior angle to O4O2, as the paper reports)")
+    print(f"transmission angle    {g_lo:.4f} .. {g_hi:.4f} deg")
+    ld = s["load"]
+    print(f"load F_E              {ld['force_n']:.2f} N at {ld['arm_mm']:g} mm, direction {ld['direction_deg']:g} deg")
+    print(f"max input torque      {s['max_input_torque_nm']:.4f} N m on the crank, "
+          f"{s['max_hand_torque_nm']:.4f} N m at the hand")
+    stress = ", ".join(f"{k} {v:.3f}" for k, v in s["max_stress_mpa"].items())
+    print(f"max stress (beam)     {stress} MPa")
+    print(f"singularity margins   min eigenvalue {s['min_eigen_margin']:.4f}, min sin(gamma) "
+          f"{s['min_jacobian_margin']:.4f}")
+    return 0
