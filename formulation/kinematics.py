@@ -74,7 +74,9 @@ def smooth_form(r1, r2, r3, r4, theta2):
     (not wrapped to [0, 2 pi)); gamma is in [0, pi].
     """
     ax, ay = r2 * bk.cos(theta2), r2 * bk.sin(theta2)
-    phi = bk.arctan2(ay, ax - r1)
+    # r1 - ax > 0 on a crank-rocker (r2 < r1), so this atan2 never meets its branch cut:
+    # phi stays in (pi/2, 3 pi/2) and theta3, theta4 are continuous through theta2 = 0, pi.
+    phi = np.pi - bk.arctan2(ay, r1 - ax)
     s = bk.sqrt((ax - r1) ** 2 + ay**2)
     lam = _law_of_cosines_angle(r4, s, r3)
     psi = _law_of_cosines_angle(r3, s, r4)
