@@ -18,10 +18,10 @@ Readings of the printed eq (13) (docs/MODEL.md, "Statics"):
 2. B has 8 entries for 9 rows: row 6 (the coupler's moment) is homogeneous, the missing 0.
 3. B's last entry has F_Ex twice; the moment of F_E about O4 needs F_Ey in its second term.
 4. The printed signs of rows 1-2 (-F12), 4-5 (+F32) and 7-9 (-F_E) use other arrow
-   directions: read as printed, rows 1-2 and 7-9 only flip the sign of F12 and of F_E (the
-   printed F_E is the force on the leg), while rows 4-5 flip the sign of T. Magnitudes, which
-   are all the paper uses, are equal; :func:`printed_equilibrium_system` keeps the printed
-   signs so this is checked, not assumed.
+   directions: read as printed (with the printed F_E the force on the leg), the solution
+   differs from ours only in the signs of F32 and of T; F12, F43 and F14 are equal.
+   Magnitudes, which are all the paper uses, are equal; :func:`printed_equilibrium_system`
+   keeps the printed signs so this is checked (tests/test_statics.py), not assumed.
 
 The coupler carries no load between its pins, so it is a two-force member: the closed form
 :func:`pin_forces` (used by the NLP) follows from the rocker's moment balance alone and is
