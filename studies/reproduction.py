@@ -68,7 +68,7 @@ def _row(quantity, paper, ours, unit, tol=PRINTED_TOL, note="", reproduced=None)
     """One comparison; ``reproduced`` defaults to |ours - paper| <= tol."""
     if reproduced is None:
         reproduced = abs(float(ours) - float(paper)) <= tol
-        tol_text = "exact" if tol == 0 else f"tolerance +-{tol:g} {unit}".rstrip()
+        tol_text = "exact" if tol == 0 else f"tolerance +-{tol:.3g} {unit}".rstrip()
         note = tol_text + (f"; {note}" if note else "")
     if isinstance(ours, (int, np.integer)):
         ours = int(ours)
@@ -344,6 +344,40 @@ def table1_rows(loads=None, lengths_mm=pv.PAPER_LENGTHS_MM, points=DEFAULT_POINT
     return rows
 
 
+def crank_stress_per_torque(reading, direction_deg=-90.0, lengths_mm=pv.PAPER_LENGTHS_MM,
+                            points=DEFAULT_POINTS) -> float:
+    """max crank stress (MPa) / max |T| (N m) over the cycle. The crank's stress and T are
+    both proportional to F_E r_E for a load of fixed direction, so this ratio depends only on
+    the geometry, the section and the load's direction: it ties Table 1's r2 to 3.82 N m."""
+    stress = link_stresses_mpa(1.0, 1.0, reading, direction_deg, lengths_mm, points=points)["crank"]
+    return stress / max_crank_torque_nm(1.0, 1.0, direction_deg, lengths_mm, points)
+
+
+def table1_consistency_rows(lengths_mm=pv.PAPER_LENGTHS_MM, points=DEFAULT_POINTS,
+                            directions_deg=np.arange(0.0, 180.0, 1.0)) -> list[dict]:
+    """Whether Table 1's r2 stress and the 3.82 N m can hold together, per reading: the
+    ratio max sigma_r2 / max |T| of the paper against ours (vertical load), and the load
+    directions (if any) that would make them consistent."""
+    paper_ratio = pv.TABLE1_STRESS_MPA["crank"] / pv.MAX_TORQUE_NM
+    tol = paper_ratio * 0.005 / pv.TABLE1_STRESS_MPA["crank"]  # 0.005 MPa at 3.82 N m
+    rows = []
+    for reading in ("eq14", "eq16", "beam"):
+        ours = crank_stress_per_torque(reading, lengths_mm=lengths_mm, points=points)
+        ratios = np.array([crank_stress_per_torque(reading, d, lengths_mm, points=points // 4)
+                           for d in directions_deg])
+        gap = ratios - paper_ratio
+        cross = [float(d0 + (d1 - d0) * g0 / (g0 - g1)) for d0, d1, g0, g1 in
+                 zip(directions_deg[:-1], directions_deg[1:], gap[:-1], gap[1:]) if g0 * g1 < 0]
+        where = (f"a load direction of {', '.join(f'{c:.0f}' for c in cross)} deg from +X2 would "
+                 "match" if cross else
+                 f"no load direction matches (ours {ratios.min():.3f} .. {ratios.max():.3f} over directions)")
+        rows.append(_row(f"Table 1 r2 / max |T| (0.45 MPa at 3.82 N m), {reading}, vertical load",
+                         paper_ratio, ours, "MPa/(N m)", tol=tol,
+                         note=f"{_READING_NAMES[reading]}; independent of F_E and r_E; 3.82 N m implies "
+                              f"r2 = {ours * pv.MAX_TORQUE_NM:.3f} MPa; {where}"))
+    return rows
+
+
 # --- singularity -----------------------------------------------------------------------------
 
 def eigenvalue_rows(lengths_mm=pv.PAPER_LENGTHS_MM, points=720) -> list[dict]:
@@ -371,13 +405,15 @@ def all_rows(lengths_mm=pv.PAPER_LENGTHS_MM, points=DEFAULT_POINTS) -> list[dict
     """Every comparison, in the order of the sections above."""
     return (kinematic_rows(lengths_mm) + prototype_rows(lengths_mm)
             + torque_rows(lengths_mm, points) + table1_rows(None, lengths_mm, points)
-            + eigenvalue_rows(lengths_mm))
+            + table1_consistency_rows(lengths_mm, points) + eigenvalue_rows(lengths_mm))
 
 
 # --- report ----------------------------------------------------------------------------------
 
 def _fmt(v, digits=4):
     if isinstance(v, float):
+        if round(v, digits) != v:  # a derived number, not one printed to ``digits``
+            digits = max(digits, 4)
         return f"{v:.{digits}f}"
     return str(v)
 
@@ -426,6 +462,8 @@ def markdown_table(lengths_mm=pv.PAPER_LENGTHS_MM, points=DEFAULT_POINTS) -> str
         f"Table 1. {n_t1} of {len(t1_rows)} cells reproduce. Readings: " + "; ".join(
             f"`{k}` = {v}" for k, v in _READING_NAMES.items()) + ".",
         _table1_table(cases),
+        "Table 1's r2 and the 3.82 N m together, whatever F_E and r_E:",
+        _rows_table(table1_consistency_rows(lengths_mm, points)),
         "#### Singularity (section 4, Figure 7)", _rows_table(eigenvalue_rows(lengths_mm)),
     ]
     return "\n\n".join(parts) + "\n"
