@@ -1,0 +1,14 @@
+"""Regenerate the golden LaTeX files in tests/golden/: ``python -m tests.regen_golden``.
+
+The only way those files change; review ``git diff tests/golden`` before committing.
+"""
+import os
+import sys
+from pathlib import Path
+
+import pytest
+
+if __name__ == "__main__":
+    os.environ["REGEN_GOLDEN"] = "1"
+    here = Path(__file__).parent
+    sys.exit(pytest.main(["-q", "-p", "no:cacheprovider", str(here / "test_latex.py"), "-k", "golden"]))
