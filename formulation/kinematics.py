@@ -10,8 +10,9 @@ Two forms of the same equations:
 
 * :func:`paper_form` is eqs 1-9 as printed, with the branch switch at theta2 = 180 deg.
   It is not differentiable at theta2 = 0 and 180 deg: beta = arccos(+-1) there.
-* :func:`smooth_form` is the same branch written with one atan2: phi = atan2(r2 sin theta2,
-  r2 cos theta2 - r1) is the direction of O4A, equal to 180 deg - beta above the ground line
+* :func:`smooth_form` is the same branch written with one atan2: phi = pi - atan2(r2 sin
+  theta2, r1 - r2 cos theta2) is the direction of O4A in (90, 270) deg (r1 - r2 cos theta2 > 0,
+  so no branch cut is crossed), equal to 180 deg - beta above the ground line
   and 180 deg + beta below it, so eqs 8-9 become theta4 = phi - lambda and eqs 6-7 become
   theta3 = phi - 180 deg + psi. On a crank-rocker the arccos arguments of psi, lambda and
   gamma stay strictly inside (-1, 1) and A never reaches O4 (r2 < r1), so every quantity is
