@@ -702,7 +702,8 @@ def run(args) -> int:
     summary = reproduce(config, only=args.only, progress=not args.no_progress)
     out = Path(config.out_dir)
     card = summary["scorecard"][-1] if summary["scorecard"] else None
-    print(f"reproduce: {len(summary['sections'])} sections in {summary['wall_time_s']:.1f} s -> {out}/")
+    n = len(summary["sections"])
+    print(f"reproduce: {n} section{'' if n == 1 else 's'} in {summary['wall_time_s']:.1f} s -> {out}/")
     for name, sec in summary["sections"].items():
         line = f"  {name:<12} {sec['status']:<7} {sec['wall_time_s']:6.2f} s"
         print(line + (f"  {sec['error']}" if sec["error"] else ""))
