@@ -21,7 +21,17 @@ Adding a section (the NLP, the DE comparison, later studies): append to :data:`S
 a ``Section(name, title, "module:function")`` (imported lazily, so a broken module fails
 only its own section), or call :func:`register_section` from code. Hooks still to be
 filled are listed in :data:`HOOKS`; the report and ``summary.json`` list those not yet
-registered.
+registered. A section looks like::
+
+    def reproduce_section(ctx: SectionContext) -> None:
+        seeds = ctx.config.active_seeds            # fewer with --quick
+        ...                                         # solve, from solvers/
+        ctx.table("nlp_vs_de", rows, {"solver": "Solver", "fun": "Objective (deg)"},
+                  "caption, plain text", {"fun": ".4f"})
+        ctx.figure("designs", "caption", lambda stem: figures.plot_designs(
+            {"NLP": nlp_mm, "DE": de_mm}, stem, dpi=ctx.dpi))
+        ctx.summary.update({"nlp_fun": ..., "de_fun": ...})   # headline numbers
+        ctx.compare(rows)                           # optional paper-vs-ours rows
 """
 from __future__ import annotations
 
