@@ -1,0 +1,261 @@
+"""The optimal-design problem: named, grouped, scaled constraints and named objectives,
+written once and evaluated on CasADi symbols (the NLP) or numpy arrays (DE, verification).
+
+Decision variables: the link lengths r1..r4 (ground, crank, coupler, rocker), scaled by
+``LENGTH_SCALE_M`` so they are O(1); for the min-max objectives an epigraph variable t.
+
+Every constraint row is ``lb <= g <= ub`` with a name (``transmission_min[137]``), a group
+and bounds, normalised by its limit:
+
+* ``rocker_range``: (range(r) - target) / target = 0, with the *exact* range from the
+  dead centres (crank and coupler collinear), not a max-min over the grid, which only
+  bounds it from below;
+* ``transmission_min[k]``, ``transmission_max[k]``: gamma_k - gamma_min >= 0 and
+  gamma_max - gamma_k >= 0, radians, at every grid angle;
+* ``stress_<link>[k]``: sigma / (strength / safety factor) - 1 <= 0 for ground, crank,
+  coupler and rocker (beam reading of eqs 14-16, formulation.stress);
+* ``singularity[k]``: margin_k - delta >= 0 (formulation.singularity, smallest varying
+  eigenvalue of G by default);
+* ``grashof[j]``: the three crank-rotation margins (linear) >= a small positive margin;
+* ``ground_length`` (only when the scale is fixed): r1 = the given length;
+* ``epigraph[k]`` (objectives ``transmission`` and ``torque``): t - h_k >= 0.
+
+Objectives (by name; docs/OBJECTIVES in README):
+
+* ``paper``: |min theta4| in the paper's reporting (interior-angle) convention, eq 30:
+  the interior angle of the folded dead centre, pi - theta4_folded. Minimised as its
+  square (same minimiser, smooth); reported in degrees.
+* ``transmission``: max_k |gamma_k - 90 deg|, degrees: the worst force transmission.
+* ``torque``: max_k |T_k|, N m: the peak input torque on the crank.
+* ``compact``: r1 + r2 + r3 + r4, mm.
+
+Angles, gamma and T depend only on the length *ratios* (T on r2 / r4 times the load
+moment F_E r_E), so ``paper``, ``transmission`` and ``torque`` are invariant under a
+uniform scaling of the linkage: their optima are families of similar linkages, and only
+the bounds (or a fixed ground length, ``ProblemConfig.ground_mm``) pick one. ``compact``
+fixes the scale.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from . import backend as bk
+from .cycle import crank_grid, point_model
+from .design import Design, DesignError
+from .grashof import crank_rotation_margins
+from .kinematics import dead_centre_rocker_angles, rocker_range
+from .singularity import SINGULARITY_MEASURES
+
+Objective = Literal["paper", "transmission", "torque", "compact"]
+OBJECTIVES: tuple[str, ...] = ("paper", "transmission", "torque", "compact")
+EPIGRAPH_OBJECTIVES = ("transmission", "torque")
+LENGTH_SCALE_M = 0.1
+LINKS = ("ground", "crank", "coupler", "rocker")
+
+PARAMETERS = (
+    "target_range_rad", "gamma_min_rad", "gamma_max_rad", "allowable_stress_pa",
+    "load_fx_n", "load_fy_n", "load_arm_m", "area_m2", "second_moment_m4", "fibre_m",
+    "singularity_min", "grashof_margin_m", "ground_m", "torque_ref_nm",
+)
+
+
+def _number(owner, name, value, lo=-math.inf, hi=math.inf, lo_open=False):
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise DesignError(f"{owner}.{name} = {value!r}: expected a number")
+    bad = not math.isfinite(value) or value > hi or value < lo or (lo_open and value == lo)
+    if bad:
+        lo_s = "(" if lo_open else "["
+        raise DesignError(f"{owner}.{name} = {value!r}: must be finite and in {lo_s}{lo}, {hi}]")
+
+
+@dataclass(frozen=True)
+class ProblemConfig:
+    """What the design problem asks; units in the names. Defaults: the paper's 80 deg
+    range and 100-300 mm bounds, the usual 30-150 deg transmission-angle limits."""
+
+    objective: Objective = "transmission"
+    points: int = 360
+    lower_mm: float = 100.0
+    upper_mm: float = 300.0
+    target_range_deg: float = 80.0
+    transmission_min_deg: float = 30.0
+    transmission_max_deg: float = 150.0
+    singularity_measure: Literal["eigenvalue", "jacobian"] = "eigenvalue"
+    singularity_min: float = 0.05
+    grashof_margin_mm: float = 1.0
+    ground_mm: float | None = None
+
+    def __post_init__(self):
+        o = "ProblemConfig"
+        if self.objective not in OBJECTIVES:
+            raise DesignError(f"{o}.objective = {self.objective!r}: expected one of {OBJECTIVES}")
+        if self.singularity_measure not in SINGULARITY_MEASURES:
+            raise DesignError(f"{o}.singularity_measure = {self.singularity_measure!r}: "
+                              f"expected one of {SINGULARITY_MEASURES}")
+        if isinstance(self.points, bool) or not isinstance(self.points, (int, np.integer)) or self.points < 8:
+            raise DesignError(f"{o}.points = {self.points!r}: expected a whole number >= 8")
+        _number(o, "lower_mm", self.lower_mm, 0, math.inf, lo_open=True)
+        _number(o, "upper_mm", self.upper_mm, 0, math.inf, lo_open=True)
+        if self.upper_mm <= self.lower_mm:
+            raise DesignError(f"{o}.upper_mm = {self.upper_mm!r}: must be > lower_mm = {self.lower_mm!r}")
+        _number(o, "target_range_deg", self.target_range_deg, 0, 180, lo_open=True)
+        _number(o, "transmission_min_deg", self.transmission_min_deg, 0, 90)
+        _number(o, "transmission_max_deg", self.transmission_max_deg, 90, 180)
+        _number(o, "singularity_min", self.singularity_min, 0, 1)
+        _number(o, "grashof_margin_mm", self.grashof_margin_mm, 0)
+        if self.ground_mm is not None:
+            _number(o, "ground_mm", self.ground_mm, self.lower_mm, self.upper_mm)
+
+    @property
+    def fixes_ground(self) -> bool:
+        return self.ground_mm is not None
+
+    def structure_key(self) -> tuple:
+        """What changes the NLP's structure (a rebuild); everything else is a parameter."""
+        return (self.objective, self.points, self.singularity_measure, self.fixes_ground)
+
+
+def parameter_vector(config: ProblemConfig, design: Design) -> np.ndarray:
+    """The NLP parameter vector p (order :data:`PARAMETERS`) for a config and the design
+    data (section, material, load); the link lengths of ``design`` are not used."""
+    fx, fy = design.load.components_n
+    s = design.section
+    values = {
+        "target_range_rad": math.radians(config.target_range_deg),
+        "gamma_min_rad": math.radians(config.transmission_min_deg),
+        "gamma_max_rad": math.radians(config.transmission_max_deg),
+        "allowable_stress_pa": design.allowable_stress_pa,
+        "load_fx_n": fx, "load_fy_n": fy, "load_arm_m": design.load.arm_m,
+        "area_m2": s.area_m2, "second_moment_m4": s.second_moment_m4, "fibre_m": s.extreme_fibre_m,
+        "singularity_min": config.singularity_min,
+        "grashof_margin_m": config.grashof_margin_mm / 1000.0,
+        "ground_m": (config.ground_mm or 0.0) / 1000.0,
+        "torque_ref_nm": design.load.force_n * design.load.arm_m,
+    }
+    return np.array([values[n] for n in PARAMETERS])
+
+
+def _p(p, name):
+    return p[PARAMETERS.index(name)]
+
+
+def per_angle_rows(r, p, theta2, objective: str, measure: str, t=None):
+    """Per-crank-angle constraint rows {group: g} (lb/ub in :func:`row_bounds`).
+
+    ``r`` = (r1, r2, r3, r4) metres, ``p`` the parameter vector, ``theta2`` a numpy array
+    or a CasADi scalar. The same code serves both backends.
+    """
+    m = point_model(r[0], r[1], r[2], r[3], theta2, _p(p, "load_fx_n"), _p(p, "load_fy_n"),
+                    _p(p, "load_arm_m"), _p(p, "area_m2"), _p(p, "second_moment_m4"), _p(p, "fibre_m"))
+    rows = {
+        "transmission_min": m["gamma"] - _p(p, "gamma_min_rad"),
+        "transmission_max": _p(p, "gamma_max_rad") - m["gamma"],
+    }
+    for link in LINKS:
+        rows[f"stress_{link}"] = m[f"stress_{link}"] / _p(p, "allowable_stress_pa") - 1.0
+    margin = m["eigen_margin"] if measure == "eigenvalue" else m["jacobian_margin"]
+    rows["singularity"] = margin - _p(p, "singularity_min")
+    if objective in EPIGRAPH_OBJECTIVES:
+        h = epigraph_terms(m, p, objective)
+        rows["epigraph_pos"] = t - h
+        rows["epigraph_neg"] = t + h
+    return rows
+
+
+def epigraph_terms(m, p, objective):
+    """h_k with objective = max_k |h_k| (scaled): gamma - 90 deg in rad, or T / torque_ref."""
+    if objective == "transmission":
+        return m["gamma"] - np.pi / 2
+    return m["torque"] / _p(p, "torque_ref_nm")
+
+
+def design_rows(r, p, fixes_ground: bool):
+    """Constraint rows that do not depend on the crank angle {group: g}."""
+    target = _p(p, "target_range_rad")
+    rows = {"rocker_range": (rocker_range(r[0], r[1], r[2], r[3]) - target) / target}
+    margins = crank_rotation_margins(r[0], r[1], r[2], r[3])
+    rows["grashof"] = [(mj - _p(p, "grashof_margin_m")) / LENGTH_SCALE_M for mj in margins]
+    if fixes_ground:
+        rows["ground_length"] = (r[0] - _p(p, "ground_m")) / LENGTH_SCALE_M
+    return rows
+
+
+# lb, ub for each group's rows (all normalised so that 0 is the limit)
+ROW_BOUNDS = {
+    "rocker_range": (0.0, 0.0),
+    "ground_length": (0.0, 0.0),
+    "grashof": (0.0, math.inf),
+    "transmission_min": (0.0, math.inf),
+    "transmission_max": (0.0, math.inf),
+    "singularity": (0.0, math.inf),
+    "epigraph_pos": (0.0, math.inf),
+    "epigraph_neg": (0.0, math.inf),
+    **{f"stress_{link}": (-math.inf, 0.0) for link in LINKS},
+}
+
+
+def violation(group: str, values) -> np.ndarray:
+    """How far each row of ``group`` is outside its bounds (>= 0), numpy."""
+    lb, ub = ROW_BOUNDS[group]
+    v = np.asarray(values, dtype=float)
+    return np.maximum(np.maximum(lb - v, v - ub), 0.0)
+
+
+def objective_value(r, p, objective: str, theta2=None):
+    """The objective in its reporting unit (deg, N m or mm), numpy, on a grid ``theta2``
+    for the min-max objectives."""
+    r = np.asarray(r, dtype=float)
+    if objective == "paper":
+        return math.degrees(abs(math.pi - float(dead_centre_rocker_angles(*r)[1])))
+    if objective == "compact":
+        return 1000.0 * float(np.sum(r))
+    m = point_model(*r, theta2, _p(p, "load_fx_n"), _p(p, "load_fy_n"), _p(p, "load_arm_m"),
+                    _p(p, "area_m2"), _p(p, "second_moment_m4"), _p(p, "fibre_m"))
+    if objective == "transmission":
+        return math.degrees(float(np.max(np.abs(m["gamma"] - np.pi / 2))))
+    if objective == "torque":
+        return float(np.max(np.abs(m["torque"])))
+    raise ValueError(f"objective = {objective!r}: expected one of {OBJECTIVES}")
+
+
+def smooth_objective(r, p, objective: str, t=None):
+    """The scaled, smooth expression IPOPT minimises (numpy or CasADi)."""
+    if objective == "paper":
+        folded = dead_centre_rocker_angles(r[0], r[1], r[2], r[3])[1]
+        return (np.pi - folded) ** 2
+    if objective == "compact":
+        return (r[0] + r[1] + r[2] + r[3]) / LENGTH_SCALE_M
+    return t
+
+
+def to_reporting_unit(objective: str, t: float, p) -> float:
+    """Epigraph value t -> reporting unit of :func:`objective_value`."""
+    if objective == "transmission":
+        return math.degrees(t)
+    return t * float(_p(p, "torque_ref_nm"))
+
+
+def evaluate_rows(r, p, config: ProblemConfig, theta2=None) -> dict:
+    """All constraint groups on numpy arrays (the epigraph rows left out): {group: array}."""
+    theta2 = crank_grid(config.points) if theta2 is None else np.asarray(theta2, dtype=float)
+    r = np.asarray(r, dtype=float)
+    rows = {g: np.atleast_1d(np.asarray(v, dtype=float))
+            for g, v in design_rows(r, p, config.fixes_ground).items()}
+    for g, v in per_angle_rows(r, p, theta2, "compact", config.singularity_measure).items():
+        rows[g] = np.asarray(v, dtype=float)
+    return rows
+
+
+def max_violation(rows: dict) -> float:
+    """Largest bound violation over all groups; NaN anywhere counts as infinite."""
+    worst = 0.0
+    for g, v in rows.items():
+        v = np.asarray(v, dtype=float)
+        if not np.all(np.isfinite(v[np.isfinite(v) | np.isnan(v)])) or np.any(np.isnan(v)):
+            return math.inf
+        worst = max(worst, float(np.max(violation(g, v), initial=0.0)))
+    return worst

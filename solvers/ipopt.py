@@ -1,0 +1,187 @@
+"""The design NLP solved by IPOPT through CasADi: built once per structure, solved many times.
+
+The per-crank-angle rows of :func:`formulation.problem.per_angle_rows` are one CasADi
+Function of (r, p, t, theta2), mapped over the grid (``Function.map``); the design rows are
+added once. Target range, limits, load, section and patient data are NLP parameters ``p``
+and the length box is ``lbx/ubx``, so multi-start and what-if studies re-solve the same
+``nlpsol`` without rebuilding it.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from formulation.cycle import crank_grid
+from formulation.design import Design
+from formulation.problem import (EPIGRAPH_OBJECTIVES, LENGTH_SCALE_M, PARAMETERS, ROW_BOUNDS,
+                                 ProblemConfig, design_rows, epigraph_terms, parameter_vector,
+                                 per_angle_rows, smooth_objective, to_reporting_unit)
+from formulation.cycle import point_model
+from .result import DesignResult
+from .verify import VERIFY_TOLERANCE, verify
+
+# String-keyed IPOPT options live here and only here.
+DEFAULT_IPOPT_OPTIONS = {
+    "ipopt.print_level": 0,
+    "ipopt.sb": "yes",
+    "ipopt.tol": 1e-9,
+    "ipopt.constr_viol_tol": 1e-9,
+    "ipopt.max_iter": 300,
+    "ipopt.mu_strategy": "adaptive",
+    "print_time": False,
+}
+ACTIVE_TOLERANCE = 1e-6
+
+
+@dataclass(frozen=True)
+class _Rows:
+    names: tuple
+    groups: tuple
+    lbg: np.ndarray
+    ubg: np.ndarray
+    slices: dict  # group -> slice into g
+
+
+class IpoptDesignSolver:
+    """Build the NLP for ``config``'s structure once; :meth:`solve` re-solves it."""
+
+    builds = 0  # class-wide count of NLP builds, so tests can check nothing rebuilds
+
+    def __init__(self, config: ProblemConfig | None = None, ipopt_options: dict | None = None):
+        self.config = config or ProblemConfig()
+        self.options = {**DEFAULT_IPOPT_OPTIONS, **(ipopt_options or {})}
+        t0 = time.perf_counter()
+        self._build()
+        self.build_time_s = time.perf_counter() - t0
+        type(self).builds += 1
+
+    @property
+    def uses_epigraph(self) -> bool:
+        return self.config.objective in EPIGRAPH_OBJECTIVES
+
+    def _build(self):
+        c = self.config
+        n = c.points
+        nx = 5 if self.uses_epigraph else 4
+        x = ca.SX.sym("x", nx)
+        p = ca.SX.sym("p", len(PARAMETERS))
+        r = [x[i] * LENGTH_SCALE_M for i in range(4)]
+        t = x[4] if self.uses_epigraph else None
+        theta = ca.SX.sym("theta2")
+        angle_rows = per_angle_rows(r, p, theta, c.objective, c.singularity_measure, t)
+        angle_groups = list(angle_rows)
+        per_angle = ca.Function("crank_angle", [x, p, theta], [ca.vertcat(*angle_rows.values())],
+                                ["x", "p", "theta2"], ["rows"])
+        grid = ca.DM(crank_grid(n)).T
+        mapped = per_angle.map(n)(x, p, grid)  # (n_groups, n)
+        drows = design_rows(r, p, c.fixes_ground)
+        parts, names, groups, lb, ub, slices = [], [], [], [], [], {}
+        offset = 0
+
+        def add(group, expr_list):
+            nonlocal offset
+            parts.extend(expr_list)
+            names.extend(f"{group}[{k}]" if len(expr_list) > 1 or group in angle_rows else group
+                         for k in range(len(expr_list)))
+            groups.extend([group] * len(expr_list))
+            lo, hi = ROW_BOUNDS[group]
+            lb.extend([lo] * len(expr_list))
+            ub.extend([hi] * len(expr_list))
+            slices[group] = slice(offset, offset + len(expr_list))
+            offset += len(expr_list)
+
+        for group, value in drows.items():
+            add(group, value if isinstance(value, list) else [value])
+        for i, group in enumerate(angle_groups):
+            add(group, [mapped[i, k] for k in range(n)])
+        self.rows = _Rows(tuple(names), tuple(groups), np.array(lb), np.array(ub), slices)
+        f = smooth_objective(r, p, c.objective, t)
+        nlp = {"x": x, "p": p, "f": f, "g": ca.vertcat(*parts)}
+        self._solver = ca.nlpsol("ankle_design", "ipopt", nlp, self.options)
+        self._g = ca.Function("g", [x, p], [nlp["g"]])
+
+    def _parameters(self, config: ProblemConfig, design: Design) -> np.ndarray:
+        if config.structure_key() != self.config.structure_key():
+            raise ValueError(f"config structure {config.structure_key()} differs from the built "
+                             f"NLP's {self.config.structure_key()}: build another solver")
+        return parameter_vector(config, design)
+
+    def _epigraph_start(self, r_m, p):
+        m = point_model(*r_m, crank_grid(self.config.points), *(p[PARAMETERS.index(k)] for k in (
+            "load_fx_n", "load_fy_n", "load_arm_m", "area_m2", "second_moment_m4", "fibre_m")))
+        h = np.asarray(epigraph_terms(m, p, self.config.objective), dtype=float)
+        return float(np.nanmax(np.abs(h))) if np.any(np.isfinite(h)) else 1.0
+
+    def solve(self, x0_mm, config: ProblemConfig | None = None, design: Design | None = None,
+              seed: int | None = None, warm_start: DesignResult | None = None) -> DesignResult:
+        """Solve from ``x0_mm`` (or from a previous result with ``warm_start``). Never
+        raises for a failed solve: the result says so."""
+        config = config or self.config
+        design = design or Design()
+        p = self._parameters(config, design)
+        if warm_start is not None:
+            x0_mm = warm_start.x
+        x0_mm = np.asarray(x0_mm, dtype=float)
+        if x0_mm.shape != (4,) or not np.all(np.isfinite(x0_mm)):
+            raise ValueError(f"x0_mm = {x0_mm.tolist()}: expected 4 finite lengths in mm")
+        r0 = x0_mm / 1000.0
+        x0 = list(r0 / LENGTH_SCALE_M)
+        lo, hi = config.lower_mm / 1000 / LENGTH_SCALE_M, config.upper_mm / 1000 / LENGTH_SCALE_M
+        lbx, ubx = [lo] * 4, [hi] * 4
+        if self.uses_epigraph:
+            x0.append(self._epigraph_start(r0, p))
+            lbx.append(0.0)
+            ubx.append(math.inf)
+        args = dict(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=self.rows.lbg, ubg=self.rows.ubg)
+        if warm_start is not None and "lam_g" in warm_start.extra:
+            args["lam_g0"] = warm_start.extra["lam_g"]
+            args["lam_x0"] = warm_start.extra["lam_x"]
+        t0 = time.perf_counter()
+        try:
+            sol = self._solver(**args)
+            failure = None
+        except RuntimeError as exc:  # CasADi raises on evaluation errors it cannot recover from
+            sol, failure = None, str(exc).splitlines()[0]
+        wall = time.perf_counter() - t0
+        stats = self._solver.stats()
+        if sol is None:
+            return self._failure(x0_mm, config, seed, wall, stats, failure)
+        xopt = np.array(sol["x"]).ravel()
+        lengths_mm = tuple(float(v) for v in xopt[:4] * LENGTH_SCALE_M * 1000)
+        g = np.array(sol["g"]).ravel()
+        converged = bool(stats.get("success", False))
+        check = verify(lengths_mm, config, design)
+        constraints = {grp: g[s].tolist() for grp, s in self.rows.slices.items()}
+        active = tuple(name for name, v, lb, ub in zip(self.rows.names, g, self.rows.lbg, self.rows.ubg)
+                       if min(abs(v - lb), abs(v - ub)) <= ACTIVE_TOLERANCE)
+        success = converged and check.feasible
+        message = stats.get("return_status", "unknown")
+        if converged and not check.feasible:
+            message += (f"; but the fine-grid check failed: {check.worst_group} violated by "
+                        f"{check.max_violation:.3g} > {check.tolerance:g}")
+        return DesignResult(
+            solver="ipopt", objective=config.objective, x=lengths_mm, fun=check.fun,
+            success=success, converged=converged, status=stats.get("return_status", "unknown"),
+            message=message, nit=int(stats.get("iter_count", 0)), nfev=int(stats.get("n_call_nlp_f", 0)),
+            wall_time_s=wall, x0=tuple(float(v) for v in x0_mm), seed=seed,
+            max_violation=check.max_violation, verify_tolerance=check.tolerance,
+            rocker_range_deg=check.rocker_range_deg,
+            transmission_angle_extremes_deg=check.transmission_angle_extremes_deg,
+            constraints=constraints, active=active,
+            extra={"lam_g": np.array(sol["lam_g"]).ravel().tolist(),
+                   "lam_x": np.array(sol["lam_x"]).ravel().tolist(),
+                   "solver_fun": float(sol["f"]), "worst_group": check.worst_group},
+        )
+
+    def _failure(self, x0_mm, config, seed, wall, stats, why):
+        return DesignResult(
+            solver="ipopt", objective=config.objective, x=tuple(float(v) for v in x0_mm),
+            fun=math.nan, success=False, converged=False,
+            status=stats.get("return_status", "evaluation_error"), message=why,
+            nit=int(stats.get("iter_count", 0)), nfev=int(stats.get("n_call_nlp_f", 0)),
+            wall_time_s=wall, x0=tuple(float(v) for v in x0_mm), seed=seed,
+            verify_tolerance=VERIFY_TOLERANCE)

@@ -1,0 +1,65 @@
+"""One result type for every solver, with scipy.optimize.OptimizeResult's field names.
+
+``success`` means the solver converged *and* the design passed the fine-grid check with the
+numpy model (:mod:`solvers.verify`); ``converged`` is the solver's own verdict alone.
+"""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class DesignResult:
+    solver: str
+    objective: str
+    x: tuple  # link lengths r1..r4, mm
+    fun: float  # objective in its reporting unit (deg, N m or mm), recomputed on the fine grid
+    success: bool
+    converged: bool
+    status: str
+    message: str
+    nit: int
+    nfev: int
+    wall_time_s: float
+    x0: tuple | None = None  # start, mm
+    seed: int | None = None
+    max_violation: float = math.inf  # fine grid, normalised units (0 = on the limit)
+    verify_tolerance: float = 0.0
+    rocker_range_deg: float = math.nan  # closed form (dead centres)
+    transmission_angle_extremes_deg: tuple = (math.nan, math.nan)
+    constraints: dict = field(default_factory=dict, repr=False)  # group -> list, solver grid
+    active: tuple = ()  # names of active rows at the solver's grid, e.g. "transmission_min[0]"
+    extra: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def lengths_mm(self) -> list[float]:
+        return [float(v) for v in self.x]
+
+    def to_dict(self, with_constraints: bool = False) -> dict:
+        d = asdict(self)
+        d["lengths_mm"] = self.lengths_mm
+        if not with_constraints:
+            d.pop("constraints")
+        return _finite_or_none(d)
+
+    def to_json(self, **kw) -> str:
+        return json.dumps(self.to_dict(**kw))
+
+
+def _finite_or_none(obj):
+    """JSON has no NaN/inf: non-finite numbers become None."""
+    if isinstance(obj, dict):
+        return {k: _finite_or_none(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite_or_none(v) for v in obj]
+    if isinstance(obj, (np.floating, float)):
+        return float(obj) if math.isfinite(obj) else None
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, np.ndarray):
+        return _finite_or_none(obj.tolist())
+    return obj
