@@ -14,6 +14,7 @@ from formulation.design import DesignError
 
 SUBCOMMANDS = {
     "analyze": ("studies.analyze", "evaluate one design over the crank cycle"),
+    "optimize": ("studies.optimize", "find an optimal design with IPOPT or differential evolution"),
     "reproduce": ("studies.reproduce", "recompute the paper's results and write tables, figures and a report"),
 }
 
