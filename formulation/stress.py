@@ -52,21 +52,24 @@ def printed_stresses(forces, theta2, area_mm2, second_moment_mm4, depth_mm):
     return out
 
 
-def beam_stresses(forces, r2, r4, theta2, theta4, load, arm, area, second_moment, fibre):
-    """Dimensionally correct stresses (Pa) per link; numpy or CasADi.
-
-    ``forces`` is :func:`formulation.statics.pin_forces` output, ``load`` the applied
-    (F_Ex, F_Ey), SI units throughout. Returns {link: sigma}.
-    """
+def beam_resultants(forces, r2, r4, theta2, theta4, load, arm):
+    """The largest |axial force| (N) and |bending moment| (N m) of each link, the section
+    aside; numpy or CasADi. ``forces`` is :func:`formulation.statics.pin_forces` output,
+    ``load`` the applied (F_Ex, F_Ey). Returns {link: (N, M)}."""
     f32, f14 = forces["F32"], forces["F14"]
     f34 = (-forces["F43"][0], -forces["F43"][1])
-    crank_m = bk.fabs(_transverse(f32, theta2)) * r2
-    crank = bk.fabs(_axial(f32, theta2)) / area + crank_m * fibre / second_moment
-    coupler = bk.fabs(forces["coupler_tension"]) / area
+    crank = (bk.fabs(_axial(f32, theta2)), bk.fabs(_transverse(f32, theta2)) * r2)
+    coupler = (bk.fabs(forces["coupler_tension"]), 0 * forces["coupler_tension"])
     load_beyond = arm > r4  # F_E outside the coupler pin: it is the far force
     far = (bk.where(load_beyond, load[0], f34[0]), bk.where(load_beyond, load[1], f34[1]))
-    rocker_n = bk.fmax(bk.fabs(_axial(f14, theta4)), bk.fabs(_axial(far, theta4)))
-    rocker_m = bk.fabs(_transverse(far, theta4)) * bk.fabs(r4 - arm)
-    rocker = rocker_n / area + rocker_m * fibre / second_moment
-    ground = bk.fabs(forces["F12"][0]) / area
+    rocker = (bk.fmax(bk.fabs(_axial(f14, theta4)), bk.fabs(_axial(far, theta4))),
+              bk.fabs(_transverse(far, theta4)) * bk.fabs(r4 - arm))
+    ground = (bk.fabs(forces["F12"][0]), 0 * forces["F12"][0])
     return {"ground": ground, "crank": crank, "coupler": coupler, "rocker": rocker}
+
+
+def beam_stresses(forces, r2, r4, theta2, theta4, load, arm, area, second_moment, fibre):
+    """Dimensionally correct stresses (Pa) per link, sigma = N / A + M c / I; numpy or
+    CasADi, SI units throughout. Returns {link: sigma}."""
+    resultants = beam_resultants(forces, r2, r4, theta2, theta4, load, arm)
+    return {link: n / area + m * fibre / second_moment for link, (n, m) in resultants.items()}

@@ -490,6 +490,7 @@ SECTIONS: list[Section] = [
     Section("statics", "Input torque and singularity (Figures 6 and 7)", statics_section),
     Section("stress", "Link stresses (Table 1)", stress_section),
     Section("prototype", "The prototype (Table 2)", prototype_section),
+    Section("section_sizing", "Section sizing, the second stage (eqs 32-33)", "studies.section_sizing:reproduce_section"),
 ]
 
 
