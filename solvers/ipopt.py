@@ -34,6 +34,13 @@ DEFAULT_IPOPT_OPTIONS = {
     "ipopt.mu_strategy": "adaptive",
     "print_time": False,
 }
+# Added for a warm start: reuse the previous multipliers and start close to the boundary.
+WARM_START_OPTIONS = {
+    "ipopt.warm_start_init_point": "yes",
+    "ipopt.warm_start_bound_push": 1e-9,
+    "ipopt.warm_start_mult_bound_push": 1e-9,
+    "ipopt.mu_init": 1e-6,
+}
 ACTIVE_TOLERANCE = 1e-6
 
 
@@ -101,8 +108,16 @@ class IpoptDesignSolver:
         self.rows = _Rows(tuple(names), tuple(groups), np.array(lb), np.array(ub), slices)
         f = smooth_objective(r, p, c.objective, t)
         nlp = {"x": x, "p": p, "f": f, "g": ca.vertcat(*parts)}
+        self._nlp = nlp
         self._solver = ca.nlpsol("ankle_design", "ipopt", nlp, self.options)
+        self._warm_solver = None  # the same NLP with warm-start options, made on first use
         self._g = ca.Function("g", [x, p], [nlp["g"]])
+
+    def _warm(self):
+        if self._warm_solver is None:
+            self._warm_solver = ca.nlpsol("ankle_design_warm", "ipopt", self._nlp,
+                                          {**self.options, **WARM_START_OPTIONS})
+        return self._warm_solver
 
     def _parameters(self, config: ProblemConfig, design: Design) -> np.ndarray:
         if config.structure_key() != self.config.structure_key():
@@ -137,17 +152,20 @@ class IpoptDesignSolver:
             lbx.append(0.0)
             ubx.append(math.inf)
         args = dict(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=self.rows.lbg, ubg=self.rows.ubg)
+        solver = self._solver
         if warm_start is not None and "lam_g" in warm_start.extra:
-            args["lam_g0"] = warm_start.extra["lam_g"]
-            args["lam_x0"] = warm_start.extra["lam_x"]
+            if len(warm_start.extra["lam_x"]) == len(x0):
+                x0[4:] = np.array(warm_start.extra["x_opt"])[4:].tolist()
+                args.update(x0=x0, lam_g0=warm_start.extra["lam_g"], lam_x0=warm_start.extra["lam_x"])
+                solver = self._warm()
         t0 = time.perf_counter()
         try:
-            sol = self._solver(**args)
+            sol = solver(**args)
             failure = None
         except RuntimeError as exc:  # CasADi raises on evaluation errors it cannot recover from
             sol, failure = None, str(exc).splitlines()[0]
         wall = time.perf_counter() - t0
-        stats = self._solver.stats()
+        stats = solver.stats()
         if sol is None:
             return self._failure(x0_mm, config, seed, wall, stats, failure)
         xopt = np.array(sol["x"]).ravel()
@@ -174,6 +192,7 @@ class IpoptDesignSolver:
             constraints=constraints, active=active,
             extra={"lam_g": np.array(sol["lam_g"]).ravel().tolist(),
                    "lam_x": np.array(sol["lam_x"]).ravel().tolist(),
+                   "x_opt": xopt.tolist(), "warm_started": solver is not self._solver,
                    "solver_fun": float(sol["f"]), "worst_group": check.worst_group},
         )
 
