@@ -32,6 +32,9 @@ DEFAULT_IPOPT_OPTIONS = {
     "ipopt.constr_viol_tol": 1e-9,
     "ipopt.max_iter": 300,
     "ipopt.mu_strategy": "adaptive",
+    # MUMPS's default ordering handles the KKT's few dense columns (every row depends on all
+    # four lengths) poorly; AMD roughly halved the solve time at N = 360 (359 -> 207 ms).
+    "ipopt.mumps_pivot_order": 0,
     "print_time": False,
 }
 # Added for a warm start: reuse the previous multipliers and start close to the boundary.
