@@ -12,6 +12,9 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 
+PER_ANGLE_PREFIXES = ("transmission", "stress", "singularity", "epigraph")
+
+
 @dataclass(frozen=True)
 class DesignResult:
     solver: str
@@ -34,6 +37,17 @@ class DesignResult:
     constraints: dict = field(default_factory=dict, repr=False)  # group -> list, solver grid
     active: tuple = ()  # names of active rows at the solver's grid, e.g. "transmission_min[0]"
     extra: dict = field(default_factory=dict, repr=False)
+
+    def named_constraints(self) -> dict:
+        """Every constraint row's value by name, ``{"transmission_min[137]": 0.21, ...}``
+        (the solver's grid; one-row groups keep their bare name)."""
+        out = {}
+        for group, values in self.constraints.items():
+            if len(values) == 1 and not group.startswith(PER_ANGLE_PREFIXES):
+                out[group] = values[0]
+            else:
+                out.update({f"{group}[{k}]": v for k, v in enumerate(values)})
+        return out
 
     @property
     def lengths_mm(self) -> list[float]:
