@@ -1,80 +1,135 @@
 """`ankle-design optimize`: one optimal design by IPOPT (the NLP) or differential evolution.
 
+Settings come from :class:`OptimizeConfig`: its defaults, then an optional TOML file
+(``--config``, keys mirror the dataclass: ``solver = "de"``, ``[problem] points = 720``,
+``[design.load] force_n = 100``), then the options given on the command line.
+
 Exit codes: 0 a verified optimum, 1 the solver ran but did not return a verified feasible
 design (the JSON still says why), 2 bad options.
 """
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
+from dataclasses import dataclass, field
+from typing import Literal
 
-from formulation.design import Design, ExternalLoad
+from formulation.design import Design, DesignError
 from formulation.problem import OBJECTIVES, ProblemConfig
 
 SOLVERS = ("ipopt", "de")
 PAPER_READINGS = ("printed", "intended")
 
 
+@dataclass(frozen=True)
+class OptimizeConfig:
+    """What `optimize` solves and how."""
+
+    solver: Literal["ipopt", "de"] = "ipopt"
+    seed: int = 0
+    starts: int = 8  # IPOPT: generated starts, the best verified result is returned
+    paper_reading: Literal["printed", "intended"] | None = None
+    problem: ProblemConfig = field(default_factory=ProblemConfig)
+    design: Design = field(default_factory=Design)
+
+    def __post_init__(self):
+        if self.solver not in SOLVERS:
+            raise DesignError(f"OptimizeConfig.solver = {self.solver!r}: expected one of {SOLVERS}")
+        for name, lo in (("seed", 0), ("starts", 1)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < lo:
+                raise DesignError(f"OptimizeConfig.{name} = {v!r}: expected a whole number >= {lo}")
+        if self.paper_reading is not None:
+            if self.paper_reading not in PAPER_READINGS:
+                raise DesignError(f"OptimizeConfig.paper_reading = {self.paper_reading!r}: "
+                                  f"expected one of {PAPER_READINGS}")
+            if self.solver != "de" or self.problem.objective != "paper":
+                raise DesignError(f"OptimizeConfig.paper_reading = {self.paper_reading!r}: only "
+                                  "with solver 'de' and objective 'paper'")
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    c, d = ProblemConfig(), ExternalLoad()
-    parser.add_argument("--solver", choices=SOLVERS, default="ipopt", help="(default: %(default)s)")
-    parser.add_argument("--objective", choices=OBJECTIVES, default=c.objective,
-                        help="paper: |min theta4| (eq 30); transmission: max|gamma - 90 deg|; "
-                        "torque: peak input torque; compact: sum of lengths (default: %(default)s)")
-    parser.add_argument("--target-range-deg", type=float, default=c.target_range_deg,
-                        help="rocker swing, degrees (default: %(default)s)")
-    parser.add_argument("--points", type=int, default=c.points,
-                        help="crank-grid points of the NLP (default: %(default)s)")
-    parser.add_argument("--seed", type=int, default=0,
-                        help="seed of the start generator / DE (default: %(default)s)")
-    parser.add_argument("--bounds-mm", type=float, nargs=2, default=[c.lower_mm, c.upper_mm],
-                        metavar=("LO", "HI"), help="link-length box, mm (default: %(default)s)")
-    parser.add_argument("--transmission-deg", type=float, nargs=2,
-                        default=[c.transmission_min_deg, c.transmission_max_deg],
-                        metavar=("MIN", "MAX"), help="transmission-angle limits, deg (default: %(default)s)")
-    parser.add_argument("--singularity-min", type=float, default=c.singularity_min,
-                        help="lower limit of the singularity margin (default: %(default)s)")
-    parser.add_argument("--ground-mm", type=float, default=None,
-                        help="fix the ground link r1, mm, which fixes the scale (default: free)")
-    parser.add_argument("--load", type=float, default=d.force_n, metavar="N",
-                        help="external load F_E, N (default: %(default).2f)")
-    parser.add_argument("--load-arm", type=float, default=1000 * d.arm_m, metavar="MM",
-                        help="arm r_E of F_E from O4, mm (default: %(default)s)")
-    parser.add_argument("--paper-reading", choices=PAPER_READINGS, default=None,
-                        help="with --solver de --objective paper: the paper's pseudo-objective "
-                        "(eqs 24-31) as printed or in its intended reading (default: our constraints)")
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    # Defaults are None so that a --config file is only overridden by options actually
+    # given; the help shows the built-in defaults.
+    c, o, d = ProblemConfig(), OptimizeConfig(), Design()
+    arg = parser.add_argument
+    arg("--config", metavar="FILE", default=None,
+        help="TOML file whose keys mirror OptimizeConfig ([problem], [design.load], ...); "
+        "options given here override it (default: none)")
+    arg("--solver", choices=SOLVERS, default=None, help=f"(default: {o.solver})")
+    arg("--objective", choices=OBJECTIVES, default=None,
+        help="paper: |min theta4| (eq 30), deg; transmission: max|gamma - 90 deg|, deg; torque: "
+        f"peak input torque, N m; compact: sum of lengths, mm (default: {c.objective})")
+    arg("--target-range-deg", type=float, default=None,
+        help=f"rocker swing, degrees (default: {c.target_range_deg:g})")
+    arg("--points", type=int, default=None, help=f"crank-grid points of the NLP (default: {c.points})")
+    arg("--seed", type=int, default=None, help=f"seed of the start generator / DE (default: {o.seed})")
+    arg("--starts", type=int, default=None, help=f"IPOPT: number of generated starts (default: {o.starts})")
+    arg("--bounds-mm", type=float, nargs=2, default=None, metavar=("LO", "HI"),
+        help=f"link-length box, mm (default: {c.lower_mm:g} {c.upper_mm:g})")
+    arg("--transmission-deg", type=float, nargs=2, default=None, metavar=("MIN", "MAX"),
+        help=f"transmission-angle limits, deg (default: {c.transmission_min_deg:g} {c.transmission_max_deg:g})")
+    arg("--singularity-min", type=float, default=None,
+        help=f"lower limit of the singularity margin, 1 (default: {c.singularity_min:g})")
+    arg("--ground-mm", type=float, default=None,
+        help="fix the ground link r1, mm, which fixes the scale (default: free)")
+    arg("--load", type=float, default=None, metavar="N",
+        help=f"external load F_E, N (default: {d.load.force_n:.2f})")
+    arg("--load-arm", type=float, default=None, metavar="MM",
+        help=f"arm r_E of F_E from O4, mm (default: {1000 * d.load.arm_m:g})")
+    arg("--paper-reading", choices=PAPER_READINGS, default=None,
+        help="with --solver de --objective paper: the paper's pseudo-objective (eqs 24-31) "
+        "as printed or in its intended reading (default: our constraints)")
+    arg("--json", action="store_true", help="print one JSON object")
 
 
-def config_from_args(args) -> tuple[ProblemConfig, Design]:
-    config = ProblemConfig(
-        objective=args.objective, points=args.points, lower_mm=args.bounds_mm[0],
-        upper_mm=args.bounds_mm[1], target_range_deg=args.target_range_deg,
-        transmission_min_deg=args.transmission_deg[0], transmission_max_deg=args.transmission_deg[1],
-        singularity_min=args.singularity_min, ground_mm=args.ground_mm)
-    design = Design(load=ExternalLoad(force_n=args.load, arm_m=args.load_arm / 1000.0))
-    return config, design
+def config_from_args(args) -> OptimizeConfig:
+    from .config import load_config
+
+    base = load_config(OptimizeConfig, args.config)
+    problem, design = base.problem, base.design
+    p = {}
+    for opt, name in (("objective", "objective"), ("target_range_deg", "target_range_deg"),
+                      ("points", "points"), ("singularity_min", "singularity_min"),
+                      ("ground_mm", "ground_mm")):
+        if getattr(args, opt) is not None:
+            p[name] = getattr(args, opt)
+    if args.bounds_mm is not None:
+        p["lower_mm"], p["upper_mm"] = args.bounds_mm
+    if args.transmission_deg is not None:
+        p["transmission_min_deg"], p["transmission_max_deg"] = args.transmission_deg
+    problem = dataclasses.replace(problem, **p)
+    load = {}
+    if args.load is not None:
+        load["force_n"] = args.load
+    if args.load_arm is not None:
+        load["arm_m"] = args.load_arm / 1000.0
+    design = dataclasses.replace(design, load=dataclasses.replace(design.load, **load))
+    top = {k: getattr(args, k) for k in ("solver", "seed", "starts", "paper_reading")
+           if getattr(args, k) is not None}
+    return dataclasses.replace(base, problem=problem, design=design, **top)
 
 
-def solve(args):
-    """The DesignResult for the parsed options."""
-    config, design = config_from_args(args)
-    if args.paper_reading is not None and (args.solver != "de" or args.objective != "paper"):
-        raise ValueError(f"--paper-reading = {args.paper_reading!r}: only with --solver de --objective paper")
-    if args.solver == "ipopt":
+def solve(config: OptimizeConfig):
+    """The DesignResult for the configuration."""
+    problem, design = config.problem, config.design
+    if config.solver == "ipopt":
         from solvers.ipopt import IpoptDesignSolver
         from solvers.multistart import best_of_starts
 
-        return best_of_starts(IpoptDesignSolver(config), config, design, seed=args.seed)
+        return best_of_starts(IpoptDesignSolver(problem), problem, design, seed=config.seed,
+                              n_starts=config.starts)
     from solvers import de
 
-    if args.paper_reading is not None:
-        return de.solve_paper_de(reading=args.paper_reading, config=config, design=design, seed=args.seed)
-    return de.solve_de(config, design, seed=args.seed)
+    if config.paper_reading is not None:
+        return de.solve_paper_de(reading=config.paper_reading, config=problem, design=design,
+                                 seed=config.seed)
+    return de.solve_de(problem, design, seed=config.seed)
 
 
 def run(args) -> int:
-    result = solve(args)
+    result = solve(config_from_args(args))
     if args.json:
         d = result.to_dict()
         d.pop("extra", None)
