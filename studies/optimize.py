@@ -18,7 +18,7 @@ from typing import Literal
 from formulation.design import Design, DesignError
 from formulation.problem import OBJECTIVES, ProblemConfig
 
-SOLVERS = ("ipopt", "de")
+SOLVERS = ("ipopt", "ipopt-exchange", "de")
 PAPER_READINGS = ("printed", "intended")
 
 
@@ -26,7 +26,7 @@ PAPER_READINGS = ("printed", "intended")
 class OptimizeConfig:
     """What `optimize` solves and how."""
 
-    solver: Literal["ipopt", "de"] = "ipopt"
+    solver: Literal["ipopt", "ipopt-exchange", "de"] = "ipopt"
     seed: int = 0
     starts: int = 8  # IPOPT: generated starts, the best verified result is returned
     paper_reading: Literal["printed", "intended"] | None = None
@@ -57,7 +57,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     arg("--config", metavar="FILE", default=None,
         help="TOML file whose keys mirror OptimizeConfig ([problem], [design.load], ...); "
         "options given here override it (default: none)")
-    arg("--solver", choices=SOLVERS, default=None, help=f"(default: {o.solver})")
+    arg("--solver", choices=SOLVERS, default=None,
+        help="ipopt: the full-grid NLP; ipopt-exchange: the same problem by constraint exchange "
+        f"(IPOPT on a few crank angles, checked on the full grid; faster); de: differential "
+        f"evolution (default: {o.solver})")
     arg("--objective", choices=OBJECTIVES, default=None,
         help="paper: |min theta4| (eq 30), deg; transmission: max|gamma - 90 deg|, deg; torque: "
         f"peak input torque, N m; compact: sum of lengths, mm (default: {c.objective})")
@@ -114,11 +117,13 @@ def config_from_args(args) -> OptimizeConfig:
 def solve(config: OptimizeConfig):
     """The DesignResult for the configuration."""
     problem, design = config.problem, config.design
-    if config.solver == "ipopt":
+    if config.solver in ("ipopt", "ipopt-exchange"):
+        from solvers.exchange import ExchangeDesignSolver
         from solvers.ipopt import IpoptDesignSolver
         from solvers.multistart import best_of_starts
 
-        return best_of_starts(IpoptDesignSolver(problem), problem, design, seed=config.seed,
+        kind = IpoptDesignSolver if config.solver == "ipopt" else ExchangeDesignSolver
+        return best_of_starts(kind(problem), problem, design, seed=config.seed,
                               n_starts=config.starts)
     from solvers import de
 
