@@ -19,7 +19,7 @@ from formulation.cycle import crank_grid
 from formulation.design import Design
 from formulation.problem import (EPIGRAPH_OBJECTIVES, LENGTH_SCALE_M, PARAMETERS, ROW_BOUNDS,
                                  ProblemConfig, design_rows, epigraph_terms, parameter_vector,
-                                 per_angle_rows, smooth_objective, to_reporting_unit)
+                                 per_angle_rows, smooth_objective)
 from formulation.cycle import point_model
 from .result import DesignResult
 from .verify import VERIFY_TOLERANCE, verify
@@ -56,6 +56,58 @@ class _Rows:
     slices: dict  # group -> slice into g
 
 
+def solver_stats(solver) -> dict:
+    """``solver.stats()``, or {} when the call never reached IPOPT (CasADi then has none)."""
+    try:
+        return solver.stats()
+    except RuntimeError:
+        return {}
+
+
+def epigraph_start(r_m, p, config: ProblemConfig) -> float:
+    """max_k |h_k| on the config's grid at lengths ``r_m`` (a feasible start for t)."""
+    m = point_model(*r_m, crank_grid(config.points), *(p[PARAMETERS.index(k)] for k in (
+        "load_fx_n", "load_fy_n", "load_arm_m", "area_m2", "second_moment_m4", "fibre_m")))
+    h = np.asarray(epigraph_terms(m, p, config.objective), dtype=float)
+    return float(np.nanmax(np.abs(h))) if np.any(np.isfinite(h)) else 1.0
+
+
+def symbols(config: ProblemConfig):
+    """Decision variables x (scaled lengths, and t for min-max objectives) and parameters p."""
+    nx = 5 if config.objective in EPIGRAPH_OBJECTIVES else 4
+    return ca.SX.sym("x", nx), ca.SX.sym("p", len(PARAMETERS))
+
+
+def per_angle_function(config: ProblemConfig, x, p):
+    """The named CasADi Function of one crank angle, rows(x, p, theta2), and its groups."""
+    r = [x[i] * LENGTH_SCALE_M for i in range(4)]
+    t = x[4] if x.numel() > 4 else None
+    theta = ca.SX.sym("theta2")
+    rows = per_angle_rows(r, p, theta, config.objective, config.singularity_measure, t)
+    fn = ca.Function("crank_angle", [x, p, theta], [ca.vertcat(*rows.values())],
+                     ["x", "p", "theta2"], ["rows"])
+    return fn, list(rows)
+
+
+def bounds_and_start(config: ProblemConfig, x0_mm, epigraph_start=None):
+    """(x0, lbx, ubx) in the NLP's scaled variables."""
+    x0 = list(np.asarray(x0_mm, dtype=float) / 1000.0 / LENGTH_SCALE_M)
+    lo, hi = config.lower_mm / 1000 / LENGTH_SCALE_M, config.upper_mm / 1000 / LENGTH_SCALE_M
+    lbx, ubx = [lo] * 4, [hi] * 4
+    if epigraph_start is not None:
+        x0.append(epigraph_start)
+        lbx.append(0.0)
+        ubx.append(math.inf)
+    return x0, lbx, ubx
+
+
+def check_start(x0_mm) -> np.ndarray:
+    x0_mm = np.asarray(x0_mm, dtype=float)
+    if x0_mm.shape != (4,) or not np.all(np.isfinite(x0_mm)):
+        raise ValueError(f"x0_mm = {x0_mm.tolist()}: expected 4 finite lengths in mm")
+    return x0_mm
+
+
 class IpoptDesignSolver:
     """Build the NLP for ``config``'s structure once; :meth:`solve` re-solves it."""
 
@@ -76,16 +128,11 @@ class IpoptDesignSolver:
     def _build(self):
         c = self.config
         n = c.points
-        nx = 5 if self.uses_epigraph else 4
-        x = ca.SX.sym("x", nx)
-        p = ca.SX.sym("p", len(PARAMETERS))
+        x, p = symbols(c)
         r = [x[i] * LENGTH_SCALE_M for i in range(4)]
         t = x[4] if self.uses_epigraph else None
-        theta = ca.SX.sym("theta2")
-        angle_rows = per_angle_rows(r, p, theta, c.objective, c.singularity_measure, t)
-        angle_groups = list(angle_rows)
-        per_angle = ca.Function("crank_angle", [x, p, theta], [ca.vertcat(*angle_rows.values())],
-                                ["x", "p", "theta2"], ["rows"])
+        per_angle, angle_groups = per_angle_function(c, x, p)
+        angle_rows = dict.fromkeys(angle_groups)
         grid = ca.DM(crank_grid(n)).T
         mapped = per_angle.map(n)(x, p, grid)  # (n_groups, n)
         drows = design_rows(r, p, c.fixes_ground)
@@ -129,10 +176,7 @@ class IpoptDesignSolver:
         return parameter_vector(config, design)
 
     def _epigraph_start(self, r_m, p):
-        m = point_model(*r_m, crank_grid(self.config.points), *(p[PARAMETERS.index(k)] for k in (
-            "load_fx_n", "load_fy_n", "load_arm_m", "area_m2", "second_moment_m4", "fibre_m")))
-        h = np.asarray(epigraph_terms(m, p, self.config.objective), dtype=float)
-        return float(np.nanmax(np.abs(h))) if np.any(np.isfinite(h)) else 1.0
+        return epigraph_start(r_m, p, self.config)
 
     def solve(self, x0_mm, config: ProblemConfig | None = None, design: Design | None = None,
               seed: int | None = None, warm_start: DesignResult | None = None) -> DesignResult:
@@ -143,21 +187,16 @@ class IpoptDesignSolver:
         p = self._parameters(config, design)
         if warm_start is not None:
             x0_mm = warm_start.x
-        x0_mm = np.asarray(x0_mm, dtype=float)
-        if x0_mm.shape != (4,) or not np.all(np.isfinite(x0_mm)):
-            raise ValueError(f"x0_mm = {x0_mm.tolist()}: expected 4 finite lengths in mm")
-        r0 = x0_mm / 1000.0
-        x0 = list(r0 / LENGTH_SCALE_M)
-        lo, hi = config.lower_mm / 1000 / LENGTH_SCALE_M, config.upper_mm / 1000 / LENGTH_SCALE_M
-        lbx, ubx = [lo] * 4, [hi] * 4
-        if self.uses_epigraph:
-            x0.append(self._epigraph_start(r0, p))
-            lbx.append(0.0)
-            ubx.append(math.inf)
+        x0_mm = check_start(x0_mm)
+        t0_epi = self._epigraph_start(x0_mm / 1000.0, p) if self.uses_epigraph else None
+        x0, lbx, ubx = bounds_and_start(config, x0_mm, t0_epi)
         args = dict(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=self.rows.lbg, ubg=self.rows.ubg)
         solver = self._solver
         if warm_start is not None and "lam_g" in warm_start.extra:
-            if len(warm_start.extra["lam_x"]) == len(x0):
+            # multipliers only fit the same rows (same objective, grid, measure); otherwise
+            # the previous design alone is the start
+            if (len(warm_start.extra["lam_x"]) == len(x0)
+                    and len(warm_start.extra["lam_g"]) == len(self.rows.lbg)):
                 x0[4:] = np.array(warm_start.extra["x_opt"])[4:].tolist()
                 args.update(x0=x0, lam_g0=warm_start.extra["lam_g"], lam_x0=warm_start.extra["lam_x"])
                 solver = self._warm()
@@ -168,7 +207,7 @@ class IpoptDesignSolver:
         except RuntimeError as exc:  # CasADi raises on evaluation errors it cannot recover from
             sol, failure = None, str(exc).splitlines()[0]
         wall = time.perf_counter() - t0
-        stats = solver.stats()
+        stats = solver_stats(solver)
         if sol is None:
             return self._failure(x0_mm, config, seed, wall, stats, failure)
         xopt = np.array(sol["x"]).ravel()

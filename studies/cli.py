@@ -16,6 +16,7 @@ SUBCOMMANDS = {
     "analyze": ("studies.analyze", "evaluate one design over the crank cycle"),
     "optimize": ("studies.optimize", "find an optimal design with IPOPT or differential evolution"),
     "reproduce": ("studies.reproduce", "recompute the paper's results and write tables, figures and a report"),
+    "compare": ("studies.compare", "IPOPT against differential evolution over K seeds: records, CSV, LaTeX table, figures"),
 }
 
 
@@ -23,8 +24,15 @@ class UsageError(ValueError):
     """Bad command-line input: exit code 2."""
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """argparse, but a usage error is one line on stderr (and exit code 2), no usage block."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="ankle-design",
         description="Optimal design of the crank-rocker ankle-rehabilitation device.",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter)
