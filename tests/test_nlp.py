@@ -16,6 +16,7 @@ grid points (stress, singularity) and the 0.01 deg verification needs a finer NL
 """
 import json
 import math
+import time
 from dataclasses import replace
 
 import casadi as ca
@@ -594,14 +595,34 @@ def test_cli_invalid_options_exit_2(capsys, args, words):
     assert code == 2
     assert out == ""
     assert "Traceback" not in err
-    error_lines = [line for line in err.splitlines() if "error:" in line]
-    assert len(error_lines) == 1 and error_lines[0].startswith("ankle-design optimize: error: ")
-    assert words in error_lines[0]
+    assert err.endswith("\n") and err.count("\n") == 1, err  # one line, no usage block
+    assert err.startswith("ankle-design optimize: error: ")
+    assert words in err
 
 
-@pytest.mark.xfail(strict=True, reason="argparse prints its usage block before the one error line "
-                   "for an invalid --objective choice (studies/cli.py)")
-def test_cli_invalid_choice_is_one_line(capsys):
-    assert _exit_code(["optimize", "--objective", "nope"]) == 2
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1, err
+def test_warm_start_from_another_grid_is_reported_not_raised(solvers72):
+    config = solvers72["compact"].config
+    other = IpoptDesignSolver(ProblemConfig(objective="compact", points=36))
+    previous = other.solve(_start(config), config=other.config, design=DESIGN)
+    assert previous.success
+    # multipliers of other rows cannot be used: the solve starts from the design alone
+    # (it once failed on the call's arguments and raised from stats())
+    r = solvers72["compact"].solve(None, config=config, design=DESIGN, warm_start=previous)
+    _assert_feasible_and_in_bounds(r, config)
+    assert r.x0 == pytest.approx(previous.x)
+
+
+@pytest.mark.xfail(strict=True, reason="solvers/ipopt.py: the first warm start creates a second "
+                   "nlpsol (the warm-start options), re-deriving the whole NLP: a rebuild in all but "
+                   "the builds counter (13.5 s at N = 3600, BENCHMARKS.md)")
+def test_first_warm_start_costs_no_rebuild():
+    config = ProblemConfig(objective="compact", points=90)
+    solver = IpoptDesignSolver(config)
+    first = solver.solve(_start(config), config=config, design=DESIGN)
+    assert first.success
+    t0 = time.perf_counter()
+    warm = solver.solve(None, config=replace(config, target_range_deg=81.0), design=DESIGN, warm_start=first)
+    call_s = time.perf_counter() - t0
+    assert warm.success
+    # a re-solve of the built NLP costs a few IPOPT iterations, far less than building it
+    assert call_s < 0.5 * solver.build_time_s, (call_s, solver.build_time_s)
