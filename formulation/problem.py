@@ -199,10 +199,14 @@ ROW_BOUNDS = {
 
 
 def violation(group: str, values) -> np.ndarray:
-    """How far each row of ``group`` is outside its bounds (>= 0), numpy."""
+    """How far each row of ``group`` is outside its bounds (>= 0, inf for an infinite value
+    past a bound, NaN for NaN), numpy."""
     lb, ub = ROW_BOUNDS[group]
     v = np.asarray(values, dtype=float)
-    return np.maximum(np.maximum(lb - v, v - ub), 0.0)
+    with np.errstate(invalid="ignore"):  # an infinite bound never binds: inf - inf is not asked
+        below = lb - v if math.isfinite(lb) else np.zeros_like(v)
+        above = v - ub if math.isfinite(ub) else np.zeros_like(v)
+    return np.where(np.isnan(v), np.nan, np.maximum(np.maximum(below, above), 0.0))
 
 
 def objective_value(r, p, objective: str, theta2=None):
@@ -251,11 +255,11 @@ def evaluate_rows(r, p, config: ProblemConfig, theta2=None) -> dict:
 
 
 def max_violation(rows: dict) -> float:
-    """Largest bound violation over all groups; NaN anywhere counts as infinite."""
+    """Largest bound violation over all groups; a NaN row counts as infinitely violated."""
     worst = 0.0
     for g, v in rows.items():
-        v = np.asarray(v, dtype=float)
-        if not np.all(np.isfinite(v[np.isfinite(v) | np.isnan(v)])) or np.any(np.isnan(v)):
+        bad = violation(g, v)
+        if np.any(np.isnan(bad)):
             return math.inf
-        worst = max(worst, float(np.max(violation(g, v), initial=0.0)))
+        worst = max(worst, float(np.max(bad, initial=0.0)))
     return worst

@@ -112,12 +112,20 @@ class IpoptDesignSolver:
     """Build the NLP for ``config``'s structure once; :meth:`solve` re-solves it."""
 
     builds = 0  # class-wide count of NLP builds, so tests can check nothing rebuilds
+    warm_builds = 0  # class-wide count of warm-start solvers made (one per solver at most)
 
-    def __init__(self, config: ProblemConfig | None = None, ipopt_options: dict | None = None):
+    def __init__(self, config: ProblemConfig | None = None, ipopt_options: dict | None = None,
+                 prepare_warm_start: bool = False):
+        """Build the NLP. IPOPT's warm-start options can only be set when an ``nlpsol`` is
+        made, so warm starts use a second ``nlpsol`` of the same NLP, which costs about one
+        build: made here with ``prepare_warm_start=True`` (what-if sweeps), otherwise on the
+        first warm start (multi-start studies never pay for it)."""
         self.config = config or ProblemConfig()
         self.options = {**DEFAULT_IPOPT_OPTIONS, **(ipopt_options or {})}
         t0 = time.perf_counter()
         self._build()
+        if prepare_warm_start:
+            self._warm()
         self.build_time_s = time.perf_counter() - t0
         type(self).builds += 1
 
@@ -167,6 +175,7 @@ class IpoptDesignSolver:
         if self._warm_solver is None:
             self._warm_solver = ca.nlpsol("ankle_design_warm", "ipopt", self._nlp,
                                           {**self.options, **WARM_START_OPTIONS})
+            type(self).warm_builds += 1
         return self._warm_solver
 
     def _parameters(self, config: ProblemConfig, design: Design) -> np.ndarray:

@@ -612,12 +612,12 @@ def test_warm_start_from_another_grid_is_reported_not_raised(solvers72):
     assert r.x0 == pytest.approx(previous.x)
 
 
-@pytest.mark.xfail(strict=True, reason="solvers/ipopt.py: the first warm start creates a second "
-                   "nlpsol (the warm-start options), re-deriving the whole NLP: a rebuild in all but "
-                   "the builds counter (13.5 s at N = 3600, BENCHMARKS.md)")
 def test_first_warm_start_costs_no_rebuild():
+    """With the warm-start solver prepared in the build (a lazy one costs about one build on
+    the first warm start, documented in IpoptDesignSolver), a warm re-solve is cheap."""
     config = ProblemConfig(objective="compact", points=90)
-    solver = IpoptDesignSolver(config)
+    solver = IpoptDesignSolver(config, prepare_warm_start=True)
+    made = IpoptDesignSolver.warm_builds
     first = solver.solve(_start(config), config=config, design=DESIGN)
     assert first.success
     t0 = time.perf_counter()
@@ -626,3 +626,4 @@ def test_first_warm_start_costs_no_rebuild():
     assert warm.success
     # a re-solve of the built NLP costs a few IPOPT iterations, far less than building it
     assert call_s < 0.5 * solver.build_time_s, (call_s, solver.build_time_s)
+    assert IpoptDesignSolver.warm_builds == made

@@ -31,3 +31,11 @@ def test_json_has_no_nan_and_keeps_scipy_names():
     for key in ("x", "fun", "success", "status", "message", "nit", "nfev"):
         assert key in d
     assert d["fun"] is None and d["max_violation"] is None
+
+
+def test_max_violation_does_not_hide_infinite_rows():
+    from formulation.problem import max_violation
+    assert max_violation({"transmission_min": [math.inf, -0.5]}) == 0.5
+    assert max_violation({"stress_crank": [math.inf]}) == math.inf
+    assert max_violation({"stress_crank": [-math.inf, -0.1]}) == 0.0
+    assert max_violation({"grashof": [math.nan, 1.0]}) == math.inf
