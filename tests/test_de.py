@@ -1,0 +1,283 @@
+"""Differential evolution: the paper's DE (population 50, the printed and intended readings
+of eqs 24-31) and DE on our constrained problem (same seed -> same result; success implies
+fine-grid feasibility, re-checked here independently; agreement with IPOPT on well-posed
+objectives within stated tolerances)."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from formulation.cycle import crank_grid
+from formulation.design import Design, LinkLengths
+from formulation.grashof import GrashofClass, classify
+from formulation.kinematics import paper_form, rocker_range
+from formulation.problem import OBJECTIVES, ProblemConfig, evaluate_rows, objective_value, parameter_vector, violation
+from solvers import de
+from solvers.verify import VERIFY_TOLERANCE, verify
+
+PAPER_MM = np.array([280.0, 104.0, 235.0, 164.0])
+# Tolerances of the DE-versus-IPOPT agreement: DE keeps the range equality within a band of
+# RANGE_BAND (5e-5 relative), which buys it up to ~1e-4 relative objective; the designs are
+# then within hundredths of a millimetre (measured 0.008-0.011 mm).
+AGREE_OBJECTIVE_RTOL = 2e-4
+AGREE_LENGTHS_ATOL_MM = 0.1
+
+
+def independent_check(lengths_mm, config: ProblemConfig, tol: float = VERIFY_TOLERANCE):
+    """Feasibility recomputed apart from solvers.verify: a different fine grid (0.01 deg,
+    offset by half a step), the closed-form range, Grashof by classification, the bounds."""
+    r = np.asarray(lengths_mm, dtype=float) / 1000.0
+    assert classify(LinkLengths(*r)) is GrashofClass.CRANK_ROCKER
+    assert np.all(r >= config.lower_mm / 1000 - 1e-12) and np.all(r <= config.upper_mm / 1000 + 1e-12)
+    target = math.radians(config.target_range_deg)
+    assert abs(float(rocker_range(*r)) - target) / target <= tol
+    n = 36000
+    theta2 = (np.arange(n) + 0.5) * (2 * np.pi / n)
+    p = parameter_vector(config, Design())
+    rows = evaluate_rows(r, p, config, theta2)
+    for group, values in rows.items():
+        assert np.all(np.isfinite(values)), group
+        assert float(np.max(violation(group, values))) <= tol, group
+
+
+# --- the paper's DE ----------------------------------------------------------------------------
+
+def test_paper_population_is_exactly_50():
+    config = ProblemConfig(objective="paper", points=36)
+    calls = []
+    fn = de.PaperPseudoObjective("intended", crank_grid(36), config)
+
+    def spy(x):
+        calls.append(np.shape(x))
+        return fn(x)
+
+    # the same init the solver uses, through scipy directly, to see the first population
+    from scipy.optimize import differential_evolution
+    init = de.paper_population(0, [(100.0, 300.0)] * 4)
+    assert init.shape == (50, 4)
+    res = differential_evolution(spy, [(100.0, 300.0)] * 4, init=init, maxiter=3, polish=False,
+                                 vectorized=True, updating="deferred", seed=0)
+    assert calls[0] == (4, 50) and all(c == (4, 50) for c in calls)
+    assert res.population.shape == (50, 4)
+    r = de.solve_paper_de("printed", config, seed=0, maxiter=20)
+    assert r.extra["population"] == de.PAPER_POPULATION == 50
+    assert r.nfev == 50 * (r.nit + 1)  # every generation evaluates exactly 50 individuals
+
+
+def test_paper_cycle_is_eqs_1_to_9_as_printed():
+    theta2 = crank_grid(360)
+    c = de.paper_cycle(PAPER_MM[:, None], theta2)
+    ref = paper_form(*(PAPER_MM / 1000.0), theta2)
+    np.testing.assert_allclose(np.radians(c["theta4_eq8_9_deg"][0]), ref["theta4"], atol=1e-12)
+    np.testing.assert_allclose(np.radians(c["gamma_deg"][0]), ref["gamma"], atol=1e-12)
+    # the paper's reported extremes, 16.33 and 96.02 deg, are the interior angle 180 - theta4
+    assert c["theta4_interior_deg"].min() == pytest.approx(16.33, abs=0.01)
+    assert c["theta4_interior_deg"].max() == pytest.approx(96.02, abs=0.01)
+
+
+def test_matlab_acos_sign_convention():
+    # MATLAB: acos(2) = 0 + 1.3170i, acos(-2) = pi - 1.3170i (acos(z) = -i log(z + i sqrt(1 - z^2)))
+    z = np.array([2.0, -2.0, 0.3])
+    np.testing.assert_allclose(de.matlab_acos_imag(z), [math.acosh(2), -math.acosh(2), 0.0])
+    direct = -1j * np.log(z + 1j * np.sqrt((1 - z**2).astype(complex)))
+    np.testing.assert_allclose(de.matlab_acos_imag(z), direct.imag, atol=1e-12)
+    # numpy's branch is the opposite for z > 1: a Python port of eq 24 would flip what it misses
+    assert np.arccos(complex(2.0, 0.0)).imag == pytest.approx(-math.acosh(2))
+
+
+def test_printed_g1_never_acts_and_intended_does():
+    rng = np.random.default_rng(1)
+    x = rng.uniform(100, 300, size=(4, 400))
+    theta2 = crank_grid(72)
+    printed = de.paper_terms(x, "printed", theta2)
+    intended = de.paper_terms(x, "intended", theta2)
+    assert np.all(printed["g1"] <= 0.0)  # -min(gamma)/30 deg: gamma >= 0 always
+    assert np.all(np.maximum(de.PAPER_PENALTY_FLOOR, printed["g1"]) == de.PAPER_PENALTY_FLOOR)
+    small = intended["gamma_min_deg"] < 30.0
+    assert small.any() and np.all(intended["g1"][small] > 0) and np.all(intended["g1"][~small] <= 0)
+
+
+def test_printed_h2_rewards_no_motion_and_intended_the_target():
+    theta2 = crank_grid(360)
+    printed = de.paper_terms(PAPER_MM[:, None], "printed", theta2)
+    intended = de.paper_terms(PAPER_MM[:, None], "intended", theta2)
+    swing = printed["rocker_swing_deg"][0]
+    assert printed["h2"][0] == pytest.approx(swing / 80.0)  # ~1 at an 80 deg design: penalised
+    assert intended["h2"][0] == pytest.approx(abs(swing - 80.0) / 80.0)  # ~0.004
+    assert intended["h3"][0] == 0.0 and printed["h3"][0] > 0.8  # gamma 48-148 deg is inside the band
+    assert printed["F"][0] == pytest.approx(18.0108, abs=1e-3)
+    assert intended["F"][0] == pytest.approx(16.3464, abs=1e-3)
+
+
+def test_printed_h1_misses_the_failures_with_z_below_minus_one():
+    # r3 + r4 = 350 < s_max = r1 + r2 = 380: gamma's argument < -1 near theta2 = 180 deg,
+    # while |r3 - r4| = 50 < s_min = 180, so the linkage assembles elsewhere
+    x = np.array([[280.0], [100.0], [150.0], [200.0]])
+    theta2 = crank_grid(360)
+    assert de.paper_terms(x, "printed", theta2)["h1"][0] == 0.0
+    assert de.paper_terms(x, "intended", theta2)["h1"][0] > 0.1
+    # and one that fails with z > 1 only (s_min = 20 < |r3 - r4| = 100) is caught by both
+    y = np.array([[120.0], [100.0], [250.0], [150.0]])
+    assert de.paper_terms(y, "printed", theta2)["h1"][0] > 0 and de.paper_terms(y, "intended", theta2)["h1"][0] > 0
+
+
+@pytest.fixture(scope="module")
+def paper_runs():
+    config = ProblemConfig(objective="paper", points=72)
+    return {reading: [de.solve_paper_de(reading, config, seed=s) for s in (0, 1)] for reading in de.PAPER_READINGS}
+
+
+def test_paper_readings_find_what_the_docstring_says(paper_runs):
+    for r in paper_runs["printed"]:
+        t = r.extra["terms"]
+        assert r.solver == "de-paper-printed"
+        assert t["FO"] < 1e-6  # the rocker folds onto the ground line
+        assert t["rocker_swing_deg"] < 65.0  # printed h2 drives the range down from 80 deg
+        assert r.extra["grashof"] != "crank-rocker" and not r.success and math.isinf(r.max_violation)
+    for r in paper_runs["intended"]:
+        t = r.extra["terms"]
+        x = np.array(r.x)
+        assert r.solver == "de-paper-intended" and r.extra["grashof"] == "crank-rocker"
+        assert abs(t["rocker_swing_deg"] - 80.0) < 1.0
+        assert 6.5 < t["FO"] < 8.0 and r.extra["pseudo_objective"] < 8.0
+        # soft penalties: slightly outside the true transmission band, honestly a failure
+        assert not r.success and r.max_violation > VERIFY_TOLERANCE
+        np.testing.assert_allclose(x / x[0], [1.0, 0.5616, 0.7303, 0.878], atol=2e-3)  # one shape, any scale
+    for reading, runs in paper_runs.items():
+        for r in runs:  # neither recovers the paper's design
+            assert np.linalg.norm(np.array(r.x) - PAPER_MM) > 50.0
+            assert r.extra["pseudo_objective"] < de.paper_terms(PAPER_MM[:, None], reading, crank_grid(72))["F"][0]
+
+
+def test_paper_de_same_seed_same_result(paper_runs):
+    again = de.solve_paper_de("intended", ProblemConfig(objective="paper", points=72), seed=0)
+    first = paper_runs["intended"][0]
+    assert again.x == first.x and again.nfev == first.nfev and again.extra["terms"] == first.extra["terms"]
+
+
+def test_paper_reading_is_validated():
+    with pytest.raises(ValueError, match="reading"):
+        de.solve_paper_de("literal", ProblemConfig(objective="paper", points=36))
+
+
+def test_section_stage_as_printed_runs_to_the_largest_tube():
+    printed = de.solve_paper_section_de("printed", seed=0)
+    intended = de.solve_paper_section_de("intended", seed=0)
+    assert printed.population == 50 and intended.population == 50
+    # the penalties do not depend on the section: F_t - FO is a constant
+    assert printed.pseudo_objective - printed.max_stress_mpa == pytest.approx(
+        printed.terms["F"] - printed.terms["FO"])
+    assert printed.at_upper_bounds and printed.area_mm2 > 10 * intended.area_mm2
+    allowable = Design().allowable_stress_pa / 1e6
+    assert intended.max_stress_mpa <= allowable * (1 + 1e-3)
+
+
+# --- DE on our problem --------------------------------------------------------------------------
+
+def test_objective_columns_equal_objective_value():
+    rng = np.random.default_rng(2)
+    theta2 = crank_grid(90)
+    p = parameter_vector(ProblemConfig(), Design())
+    designs = np.array([PAPER_MM, [250.0, 100.0, 220.0, 190.0], [200.0, 110.0, 180.0, 160.0]]).T
+    for objective in OBJECTIVES:
+        cols = de.objective_columns(designs, p, objective, theta2)
+        for k in range(designs.shape[1]):
+            assert cols[k] == pytest.approx(objective_value(designs[:, k] / 1000, p, objective, theta2), rel=1e-12)
+    assert rng is not None
+
+
+def test_group_violations_handle_nan_and_match_the_rows():
+    config = ProblemConfig(points=90)
+    p = parameter_vector(config, Design())
+    theta2 = crank_grid(90)
+    # the paper's design; a triple rocker (s + l = 250 > p + q = 220) that cannot assemble
+    # near theta2 = 0 (|r3 - r4| = 40 > r1 - r2 = 10); four equal links
+    x = np.array([PAPER_MM, [110.0, 100.0, 150.0, 110.0], [100.0, 100.0, 100.0, 100.0]]).T
+    v = de.group_violations(x, p, config, theta2)
+    assert set(v) == set(de.DE_GROUPS)
+    for g, vals in v.items():
+        assert vals.shape == (3,) and np.all(np.isfinite(vals)) and np.all(vals >= 0), g
+    rows = evaluate_rows(PAPER_MM / 1000, p, config, theta2)
+    for g in de.DE_GROUPS:
+        assert v[g][0] == pytest.approx(float(np.max(violation(g, rows[g]))), abs=1e-15)
+    # a linkage that does not assemble is infeasible in every group the model cannot evaluate
+    assert v["grashof"][1] > 0 and v["transmission_min"][1] == de.NAN_VIOLATION
+    assert v["grashof"][2] > 0 and v["rocker_range"][2] > 0  # a change point is never feasible
+
+
+@pytest.fixture(scope="module")
+def de_runs():
+    out = {}
+    for objective in ("compact", "transmission"):
+        config = ProblemConfig(objective=objective, points=90, ground_mm=280.0)
+        out[objective] = (config, de.solve_de(config, seed=0))
+    return out
+
+
+def test_same_seed_same_de_result(de_runs):
+    config, first = de_runs["compact"]
+    again = de.solve_de(config, seed=0)
+    assert again.x == first.x and again.fun == first.fun and again.nfev == first.nfev and again.nit == first.nit
+    other = de.solve_de(config, seed=1)
+    assert other.nfev != first.nfev or other.x != first.x
+
+
+def test_de_success_is_feasible_on_the_fine_grid(de_runs):
+    for objective, (config, r) in de_runs.items():
+        assert r.success and r.converged, r.message
+        assert r.max_violation <= VERIFY_TOLERANCE
+        check = verify(r.x, config)
+        assert check.feasible and check.fun == pytest.approx(r.fun)
+        independent_check(r.x, config)
+        assert r.rocker_range_deg == pytest.approx(80.0, rel=de.RANGE_BAND * 1.0001)
+
+
+def test_de_counts_individuals_not_calls(de_runs):
+    _, r = de_runs["compact"]
+    pop = r.extra["population"]
+    assert pop == 64  # 15 x 3 free variables, rounded up to a power of two by the Sobol init
+    # whole populations, plus scipy's few single-point probes of the constraint (init, result)
+    assert r.nfev >= pop * (r.nit + 1) and r.nfev % pop <= 4
+    assert r.extra["scipy_nfev"] < r.nfev / 10  # scipy counts vectorised calls
+
+
+def test_de_failure_is_reported_not_raised():
+    config = ProblemConfig(objective="compact", points=36, target_range_deg=175.0)
+    r = de.solve_de(config, seed=0, maxiter=30)
+    assert not r.success and r.max_violation > VERIFY_TOLERANCE
+    assert "fine-grid" in r.message or not r.converged
+
+
+@pytest.fixture(scope="module")
+def ipopt_reference():
+    from solvers.ipopt import IpoptDesignSolver
+    from solvers.multistart import best_of_starts
+
+    out = {}
+    for objective in ("compact", "transmission"):
+        config = ProblemConfig(objective=objective, points=90, ground_mm=280.0)
+        out[objective] = best_of_starts(IpoptDesignSolver(config), config, Design(), seed=0, n_starts=4)
+    return out
+
+
+def test_de_agrees_with_ipopt_on_well_posed_objectives(de_runs, ipopt_reference):
+    for objective, (config, r) in de_runs.items():
+        ref = ipopt_reference[objective]
+        assert ref.success
+        assert r.fun == pytest.approx(ref.fun, rel=AGREE_OBJECTIVE_RTOL)
+        np.testing.assert_allclose(r.x, ref.x, atol=AGREE_LENGTHS_ATOL_MM)
+        # DE's edge over IPOPT is bounded by what its range band buys
+        assert r.fun >= ref.fun * (1 - AGREE_OBJECTIVE_RTOL)
+
+
+def test_polish_restores_the_exact_equality(de_runs, ipopt_reference):
+    config, raw = de_runs["transmission"]
+    r = de.solve_de(config, seed=0, polish=True)
+    assert r.success and r.extra["polish"]["verified"]
+    assert r.max_violation < 1e-8 < raw.max_violation
+    ref = ipopt_reference["transmission"]
+    assert r.fun == pytest.approx(ref.fun, rel=1e-7)
+    np.testing.assert_allclose(r.x, ref.x, atol=1e-3)
+    assert r.nfev > raw.nfev
