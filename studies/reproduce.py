@@ -491,6 +491,7 @@ SECTIONS: list[Section] = [
     Section("stress", "Link stresses (Table 1)", stress_section),
     Section("prototype", "The prototype (Table 2)", prototype_section),
     Section("section_sizing", "Section sizing, the second stage (eqs 32-33)", "studies.section_sizing:reproduce_section"),
+    Section("nlp_vs_de", "The NLP against differential evolution", "studies.compare:reproduce_section"),
 ]
 
 

@@ -1,0 +1,693 @@
+"""`ankle-design compare`: the NLP (IPOPT from generated starts) against differential
+evolution on the same problems, over K seeds, in the same run.
+
+Built as plan -> run -> records -> report:
+
+* **plan** (:func:`plan`): one :class:`Case` per (objective, solver, seed). For every
+  objective of :data:`formulation.problem.OBJECTIVES`: ``ipopt`` (best of
+  ``ipopt_starts`` generated crank-rocker starts, :func:`solvers.multistart.best_of_starts`)
+  and ``de`` (:func:`solvers.de.solve_de`) for each seed, and one ``ipopt-band`` case: IPOPT
+  allowed DE's rocker-range band (best of the targets ``target * (1 -+ band)``), the
+  reference that tells a DE gain bought by the band from a better point IPOPT missed. For
+  the ``paper`` objective also the paper's own DE (``de-paper-printed``,
+  ``de-paper-intended``, :func:`solvers.de.solve_paper_de`) per seed.
+* **run** (:func:`run_study`): each case writes ``records/<case>.json`` atomically; a rerun skips
+  every case whose record is complete and was made with the same settings (so an
+  interrupted study resumes). ``jobs > 1`` runs the objectives in parallel processes.
+* **records**: the case, the settings, the :class:`~solvers.result.DesignResult` (without
+  IPOPT's multipliers), versions, the verification of every design on the fine grid.
+* **report** (:func:`aggregate`, pure; :func:`write_outputs`): ``cases.csv``,
+  ``summary.json`` with the findings, ``nlp_vs_de.tex`` (:mod:`studies.latex`), the designs
+  (:func:`studies.figures.plot_designs`) and objective against wall time.
+
+Scale. ``paper``, ``transmission`` and ``torque`` are invariant under a uniform scaling of
+the linkage (formulation/problem.py), so without a fixed scale their optima are families of
+similar linkages and the distance between two solvers' designs says nothing. The study
+therefore fixes the ground link at the paper's 280 mm by default (``ground_mm``; ``None``
+frees it), for every objective and solver, and says so in its outputs.
+
+Counting. ``nfev`` is each solver's own count: IPOPT's objective evaluations
+(``n_call_nlp_f``, summed over its starts; every iteration also evaluates the constraints
+and derivatives), DE's individuals whose whole-cycle model was evaluated. Wall times are the
+solvers' own (IPOPT: the sum over its starts, not the one-off build, recorded apart).
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import dataclasses
+import hashlib
+import io
+import json
+import math
+import statistics
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from formulation.design import Design, LinkLengths
+from formulation.problem import OBJECTIVES, ProblemConfig
+
+from .atomic import write_text
+from .report import jsonable
+
+SOLVER_IPOPT, SOLVER_DE, SOLVER_BAND = "ipopt", "de", "ipopt-band"
+PAPER_SOLVERS = ("de-paper-printed", "de-paper-intended")
+SOLVER_ORDER = (SOLVER_IPOPT, SOLVER_BAND, SOLVER_DE, *PAPER_SOLVERS)
+PAPER_LENGTHS_MM = tuple(LinkLengths.paper().as_mm())
+UNITS = {"paper": "deg", "transmission": "deg", "torque": "N m", "compact": "mm"}
+AGREE_RTOL = 1e-3  # DE and IPOPT "agree" when their best objectives are this close (relative)
+BETTER_RTOL = 1e-6  # a difference beyond this (relative) is reported as one solver being better
+RECORDS_DIR = "records"
+
+
+@dataclass(frozen=True)
+class CompareConfig:
+    """Settings of the comparison; units in the names. Validated on construction."""
+
+    seeds: tuple[int, ...] = tuple(range(10))
+    objectives: tuple[str, ...] = OBJECTIVES
+    ground_mm: float | None = 280.0
+    points: int = 360
+    ipopt_starts: int = 8
+    de_maxiter: int = 3000
+    de_tol: float = 1e-8
+    de_popsize: int = 15
+    paper_readings: bool = True
+    band_reference: bool = True
+    jobs: int = 1
+
+    def __post_init__(self):
+        o = type(self).__name__
+        if not self.seeds or any(isinstance(s, bool) or not isinstance(s, int) or s < 0 for s in self.seeds):
+            raise ValueError(f"{o}.seeds = {self.seeds!r}: expected a non-empty list of whole numbers >= 0")
+        if len(set(self.seeds)) != len(self.seeds):
+            raise ValueError(f"{o}.seeds = {self.seeds!r}: seeds repeat")
+        if not self.objectives or any(ob not in OBJECTIVES for ob in self.objectives):
+            raise ValueError(f"{o}.objectives = {self.objectives!r}: expected some of {OBJECTIVES}")
+        for name, lo in (("points", 8), ("ipopt_starts", 1), ("de_maxiter", 1), ("de_popsize", 5), ("jobs", 1)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < lo:
+                raise ValueError(f"{o}.{name} = {v!r}: expected a whole number >= {lo}")
+        if not (isinstance(self.de_tol, (int, float)) and self.de_tol >= 0 and math.isfinite(self.de_tol)):
+            raise ValueError(f"{o}.de_tol = {self.de_tol!r}: expected a finite number >= 0")
+        if self.ground_mm is not None:
+            ProblemConfig(ground_mm=self.ground_mm)  # raises naming ground_mm when out of the box
+
+    def problem(self, objective: str) -> ProblemConfig:
+        return ProblemConfig(objective=objective, points=self.points, ground_mm=self.ground_mm)
+
+    def key(self, design: Design) -> str:
+        """What a record depends on: these settings (not ``seeds``/``objectives``/``jobs``,
+        which only pick cases) and the device data. A rerun reuses a record only when its key
+        matches."""
+        d = dataclasses.asdict(self)
+        for k in ("seeds", "objectives", "jobs"):
+            d.pop(k)
+        d["design"] = jsonable(dataclasses.asdict(design))
+        return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
+
+
+@dataclass(frozen=True)
+class Case:
+    objective: str
+    solver: str
+    seed: int
+
+    @property
+    def name(self) -> str:
+        return f"{self.objective}-{self.solver}-seed{self.seed}"
+
+
+def plan(config: CompareConfig) -> list[Case]:
+    """Every case of the study, in run order (grouped by objective)."""
+    cases = []
+    for objective in config.objectives:
+        for seed in config.seeds:
+            cases.append(Case(objective, SOLVER_IPOPT, seed))
+            cases.append(Case(objective, SOLVER_DE, seed))
+        if config.band_reference:
+            cases.append(Case(objective, SOLVER_BAND, config.seeds[0]))
+        if objective == "paper" and config.paper_readings:
+            for solver in PAPER_SOLVERS:
+                cases.extend(Case(objective, solver, seed) for seed in config.seeds)
+    return cases
+
+
+# --- run -------------------------------------------------------------------------------------------
+
+def _versions() -> dict:
+    import importlib.metadata
+    import platform
+
+    out = {"python": platform.python_version()}
+    for dist in ("ankle-rehab-design", "numpy", "scipy", "casadi"):
+        try:
+            out[dist] = importlib.metadata.version(dist)
+        except importlib.metadata.PackageNotFoundError:
+            out[dist] = None
+    return out
+
+
+def _result_dict(result) -> dict:
+    d = result.to_dict()
+    extra = {k: v for k, v in d.get("extra", {}).items() if k not in ("lam_g", "lam_x")}
+    d["extra"] = extra
+    return d
+
+
+class _Solvers:
+    """IPOPT solvers built once per problem structure, within one process."""
+
+    def __init__(self):
+        self._built, self.build_time_s = {}, {}
+
+    def get(self, problem: ProblemConfig):
+        from solvers.ipopt import IpoptDesignSolver
+
+        key = problem.structure_key()
+        if key not in self._built:
+            solver = IpoptDesignSolver(problem)
+            self._built[key], self.build_time_s[key] = solver, solver.build_time_s
+        return self._built[key]
+
+
+def solve_case(case: Case, config: CompareConfig, design: Design, solvers: _Solvers):
+    """The DesignResult of one case (never raises for a failed solve)."""
+    from solvers import de
+    from solvers.multistart import best_of_starts
+    from solvers.verify import verify
+
+    problem = config.problem(case.objective)
+    if case.solver == SOLVER_IPOPT:
+        return best_of_starts(solvers.get(problem), problem, design, seed=case.seed,
+                              n_starts=config.ipopt_starts)
+    if case.solver == SOLVER_DE:
+        return de.solve_de(problem, design, seed=case.seed, maxiter=config.de_maxiter,
+                           tol=config.de_tol, popsize=config.de_popsize)
+    if case.solver in PAPER_SOLVERS:
+        return de.solve_paper_de(case.solver.rsplit("-", 1)[1], problem, design, seed=case.seed,
+                                 maxiter=config.de_maxiter, tol=config.de_tol)
+    if case.solver == SOLVER_BAND:
+        band = de.RANGE_BAND
+        tries = []
+        for sign in (-1.0, 1.0):
+            relaxed = dataclasses.replace(problem, target_range_deg=problem.target_range_deg * (1 + sign * band))
+            r = best_of_starts(solvers.get(problem), relaxed, design, seed=case.seed,
+                               n_starts=config.ipopt_starts)
+            check = verify(r.x, problem, design)  # against the exact target, like DE's designs
+            tries.append(dataclasses.replace(
+                r, solver=SOLVER_BAND, fun=check.fun, success=r.converged and check.feasible,
+                max_violation=check.max_violation, rocker_range_deg=check.rocker_range_deg,
+                extra={**r.extra, "relaxed_target_deg": relaxed.target_range_deg, "range_band": band}))
+        ok = [t for t in tries if t.success]
+        best = min(ok, key=lambda t: t.fun) if ok else tries[0]
+        return dataclasses.replace(best, wall_time_s=sum(t.wall_time_s for t in tries),
+                                   nfev=sum(t.nfev for t in tries))
+    raise ValueError(f"case.solver = {case.solver!r}: expected one of {SOLVER_ORDER}")
+
+
+def run_case(case: Case, config: CompareConfig, design: Design, solvers: _Solvers, out_dir: Path) -> dict:
+    """Solve one case and write its record; an exception becomes an ``error`` record."""
+    t0 = time.perf_counter()
+    try:
+        result = solve_case(case, config, design, solvers)
+        body = {"status": "ok", "error": None, "result": _result_dict(result)}
+    except Exception as exc:  # a crashed case is data for the report, not the end of the study
+        body = {"status": "error", "error": f"{type(exc).__name__}: {exc}", "result": None}
+    problem = config.problem(case.objective)
+    record = {
+        "case": dataclasses.asdict(case), "name": case.name, **body,
+        "case_wall_time_s": time.perf_counter() - t0,
+        "ipopt_build_time_s": solvers.build_time_s.get(problem.structure_key()),
+        "config_key": config.key(design), "config": dataclasses.asdict(config),
+        "design": dataclasses.asdict(design),
+        "problem": dataclasses.asdict(problem), "versions": _versions(),
+    }
+    write_text(out_dir / RECORDS_DIR / f"{case.name}.json",
+               json.dumps(jsonable(record), indent=1, allow_nan=False) + "\n")
+    return record
+
+
+def load_record(path: Path) -> dict | None:
+    """A record, or None when missing or unreadable (an interrupted write leaves none)."""
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def _is_done(record: dict | None, key: str) -> bool:
+    return bool(record) and record.get("status") == "ok" and record.get("config_key") == key
+
+
+def _run_group(args) -> list[dict]:
+    cases, config, design, out_dir = args
+    solvers = _Solvers()
+    return [run_case(c, config, design, solvers, Path(out_dir)) for c in cases]
+
+
+def run_study(config: CompareConfig, design: Design | None, out_dir, progress: bool = False) -> dict:
+    """Run every unfinished case; returns {"records": [...], "skipped": n, "ran": n}."""
+    design = design or Design()
+    out_dir = Path(out_dir)
+    (out_dir / RECORDS_DIR).mkdir(parents=True, exist_ok=True)
+    cases = plan(config)
+    key = config.key(design)
+    done, todo = {}, []
+    for c in cases:
+        rec = load_record(out_dir / RECORDS_DIR / f"{c.name}.json")
+        if _is_done(rec, key):
+            done[c.name] = rec
+        else:
+            todo.append(c)
+    groups = {}
+    for c in todo:
+        groups.setdefault(c.objective, []).append(c)
+    fresh = []
+    if config.jobs > 1 and len(groups) > 1:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        ctx = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=min(config.jobs, len(groups)), mp_context=ctx) as pool:
+            for recs in pool.map(_run_group, [(g, config, design, str(out_dir)) for g in groups.values()]):
+                fresh.extend(recs)
+    else:
+        solvers = _Solvers()
+        for i, c in enumerate(todo):
+            if progress:
+                print(f"compare: [{i + 1}/{len(todo)}] {c.name}", file=sys.stderr, flush=True)
+            fresh.append(run_case(c, config, design, solvers, out_dir))
+    by_name = {**done, **{r["name"]: r for r in fresh}}
+    return {"records": [by_name[c.name] for c in cases if c.name in by_name],
+            "skipped": len(done), "ran": len(fresh)}
+
+
+# --- records -> report (pure) ----------------------------------------------------------------------
+
+def _finite(v) -> float:
+    return float(v) if v is not None and math.isfinite(float(v)) else math.inf
+
+
+def _dist(a, b) -> float:
+    return float(np.linalg.norm(np.asarray(a, float) - np.asarray(b, float)))
+
+
+def aggregate(records: Sequence[dict], config: CompareConfig) -> dict:
+    """Rows per (objective, solver), the findings and the headline ratios. Pure."""
+    ok = [r for r in records if r["status"] == "ok"]
+    rows, findings, headline = [], [], {}
+    for objective in config.objectives:
+        mine = [r for r in ok if r["case"]["objective"] == objective]
+        ipopt_ok = [r["result"] for r in mine if r["case"]["solver"] == SOLVER_IPOPT and r["result"]["success"]]
+        ref = min(ipopt_ok, key=lambda d: d["fun"]) if ipopt_ok else None
+        per_solver = {}
+        for solver in SOLVER_ORDER:
+            res = [r["result"] for r in mine if r["case"]["solver"] == solver]
+            if not res:
+                continue
+            good = [d for d in res if d["success"]]
+            funs = sorted(d["fun"] for d in good)
+            best = min(good, key=lambda d: d["fun"]) if good else None
+            dists = [_dist(d["lengths_mm"], ref["lengths_mm"]) for d in good] if ref else []
+            row = {
+                "objective": objective, "solver": solver, "unit": UNITS[objective],
+                "cases": len(res), "verified": len(good),
+                "best": funs[0] if funs else math.nan,
+                "median": statistics.median(funs) if funs else math.nan,
+                "max_violation": max(_finite(d["max_violation"]) for d in res),
+                "median_wall_time_s": statistics.median(d["wall_time_s"] for d in res),
+                "total_wall_time_s": sum(d["wall_time_s"] for d in res),
+                "median_nfev": statistics.median(d["nfev"] for d in res),
+                "median_distance_mm": statistics.median(dists) if dists else math.nan,
+                "max_distance_mm": max(dists) if dists else math.nan,
+                "best_lengths_mm": best["lengths_mm"] if best else None,
+                "best_to_paper_design_mm": _dist(best["lengths_mm"], PAPER_LENGTHS_MM) if best else math.nan,
+                "designs_mm": [d["lengths_mm"] for d in res],
+            }
+            per_solver[solver] = row
+            rows.append(row)
+        findings += _findings(objective, per_solver, config)
+        ip, de_row = per_solver.get(SOLVER_IPOPT), per_solver.get(SOLVER_DE)
+        if ip and de_row:
+            headline[objective] = {
+                "ipopt_best": ip["best"], "de_best": de_row["best"],
+                "ipopt_median_wall_time_s": ip["median_wall_time_s"],
+                "de_median_wall_time_s": de_row["median_wall_time_s"],
+                "wall_time_ratio_de_over_ipopt": de_row["median_wall_time_s"] / ip["median_wall_time_s"],
+                "wall_time_ratio_de_over_one_ipopt_start":
+                    de_row["median_wall_time_s"] / (ip["median_wall_time_s"] / config.ipopt_starts),
+                "ipopt_verified": f"{ip['verified']}/{ip['cases']}",
+                "de_verified": f"{de_row['verified']}/{de_row['cases']}",
+            }
+    return {"rows": rows, "findings": findings, "headline": headline,
+            "scale": _scale_note(config), "errors": [r["name"] for r in records if r["status"] != "ok"]}
+
+
+def _scale_note(config: CompareConfig) -> str:
+    if config.ground_mm is None:
+        return ("ground link free: paper, transmission and torque are scale-invariant, so their "
+                "designs are compared by objective, and distances between designs mean little")
+    return (f"ground link fixed at {config.ground_mm:g} mm (the paper's) for every objective and solver, "
+            "so the scale-invariant objectives (paper, transmission, torque) have isolated optima "
+            "and distances between designs are meaningful")
+
+
+def _findings(objective: str, rows: dict, config: CompareConfig) -> list[str]:
+    out = []
+    ip, de_row, band = rows.get(SOLVER_IPOPT), rows.get(SOLVER_DE), rows.get(SOLVER_BAND)
+    unit = UNITS[objective]
+    for solver, row in rows.items():
+        if row["verified"] < row["cases"]:
+            out.append(f"{objective}: {solver} returned {row['cases'] - row['verified']} of {row['cases']} "
+                       f"designs that are not verified feasible (max violation {row['max_violation']:.3g})")
+    if not (ip and de_row) or not (ip["verified"] and de_row["verified"]):
+        return out
+    f_ip, f_de = ip["best"], de_row["best"]
+    scale = max(abs(f_ip), 1e-12)
+    rel = (f_de - f_ip) / scale
+    dist = _dist(de_row["best_lengths_mm"], ip["best_lengths_mm"])
+    if rel < -BETTER_RTOL:
+        what = (f"FINDING {objective}: DE finds a better point than IPOPT: {f_de:.6g} against {f_ip:.6g} {unit} "
+                f"({rel:+.2e} relative), {dist:.3g} mm apart")
+        if band and band["verified"]:
+            f_band = band["best"]
+            if f_de >= f_band - BETTER_RTOL * scale:
+                what += (f"; IPOPT allowed DE's range band reaches {f_band:.6g} {unit}: the gain is what the "
+                         "band buys, not a point IPOPT missed")
+            else:
+                what += (f"; even IPOPT allowed DE's range band reaches only {f_band:.6g} {unit}: DE found "
+                         "a better basin than IPOPT's starts")
+        out.append(what)
+    elif rel > BETTER_RTOL:
+        out.append(f"{objective}: IPOPT is better than DE: {f_ip:.6g} against {f_de:.6g} {unit} "
+                   f"({rel:+.2e} relative), {dist:.3g} mm apart")
+    else:
+        out.append(f"{objective}: IPOPT and DE reach the same objective {f_ip:.6g} {unit} "
+                   f"(relative difference {rel:+.1e}), {dist:.3g} mm apart")
+    if abs(rel) <= AGREE_RTOL:
+        out.append(f"{objective}: DE and IPOPT agree within {AGREE_RTOL:g} relative")
+    ratio = de_row["median_wall_time_s"] / ip["median_wall_time_s"]
+    out.append(f"{objective}: median wall time DE {de_row['median_wall_time_s']:.3g} s, IPOPT "
+               f"{ip['median_wall_time_s']:.3g} s ({config.ipopt_starts} starts): DE/IPOPT = {ratio:.3g}, "
+               f"DE / one IPOPT start = {ratio * config.ipopt_starts:.3g}")
+    for solver in PAPER_SOLVERS:
+        row = rows.get(solver)
+        if row:
+            designs = np.array(row["designs_mm"], dtype=float)
+            close = [d for d in designs if _dist(d, PAPER_LENGTHS_MM) <= 1.0]
+            out.append(f"{objective}: {solver} recovers the paper's 280/104/235/164 mm in {len(close)} of "
+                       f"{len(designs)} seeds; its designs are "
+                       + "; ".join(sorted({"/".join(f"{v:.0f}" for v in d) for d in designs})) + " mm")
+    return out
+
+
+def paper_reading_rows(records: Sequence[dict], config: CompareConfig) -> list[dict]:
+    """The paper's DE, per reading: each distinct design it found (lengths rounded to 0.1 mm)
+    with its seeds, pseudo-objective and terms, and whether it meets our constraints; first
+    the paper's own design under both readings. Deterministic (no I/O)."""
+    from formulation.cycle import crank_grid
+    from solvers.de import PAPER_READINGS, paper_terms
+    from solvers.verify import verify
+
+    problem = config.problem("paper")
+    theta2 = crank_grid(config.points)
+    paper = np.array(PAPER_LENGTHS_MM)
+    check = verify(paper, problem)
+    rows = []
+    for reading in PAPER_READINGS:
+        t = {k: float(v[0]) for k, v in paper_terms(paper[:, None], reading, theta2, problem).items()}
+        rows.append({"reading": reading, "design": "280/104/235/164 (paper)", "seeds": "",
+                     "F": t["F"], "FO": t["FO"], "range": t["rocker_swing_deg"],
+                     "gamma": f"{t['gamma_min_deg']:.1f}–{t['gamma_max_deg']:.1f}", "grashof": check.grashof,
+                     "ours": "yes" if check.feasible else f"no: {check.worst_group}", "to_paper": 0.0})
+    for solver in PAPER_SOLVERS:
+        recs = [r for r in records if r["status"] == "ok" and r["case"]["objective"] == "paper"
+                and r["case"]["solver"] == solver]
+        groups: dict = {}
+        for r in recs:
+            key = tuple(round(v, 1) for v in r["result"]["lengths_mm"])
+            groups.setdefault(key, []).append(r)
+        for key, rs in sorted(groups.items(), key=lambda kv: kv[1][0]["result"]["extra"]["pseudo_objective"]):
+            d = rs[0]["result"]
+            t = d["extra"]["terms"]
+            rows.append({"reading": solver.rsplit("-", 1)[1], "design": "/".join(f"{v:.1f}" for v in key),
+                         "seeds": f"{len(rs)}/{len(recs)}", "F": d["extra"]["pseudo_objective"], "FO": t["FO"],
+                         "range": t["rocker_swing_deg"],
+                         "gamma": f"{t['gamma_min_deg']:.1f}–{t['gamma_max_deg']:.1f}",
+                         "grashof": d["extra"]["grashof"],
+                         "ours": "yes" if d["success"] else f"no: {d['extra']['worst_group']}",
+                         "to_paper": _dist(d["lengths_mm"], PAPER_LENGTHS_MM)})
+    return rows
+
+
+PAPER_TABLE_COLUMNS = [("reading", "Reading"), ("design", "Design r1/r2/r3/r4 (mm)"), ("seeds", "Seeds"),
+                       ("F", "Eq 31"), ("FO", "FO (°)"), ("range", "Swing (°)"), ("gamma", "γ (°)"),
+                       ("grashof", "Linkage"), ("ours", "Meets ours"), ("to_paper", "To paper (mm)")]
+PAPER_TABLE_FORMATS = {"F": ".5g", "FO": ".3f", "range": ".3f", "to_paper": ".1f"}
+
+
+def paper_table_caption(config: CompareConfig) -> str:
+    ground = (f"ground fixed at {config.ground_mm:g} mm" if config.ground_mm is not None else "ground free")
+    return ("The paper's DE (population 50, 100–300 mm, " + ground + f", {config.points} crank angles) on its "
+            "pseudo-objective eq 31 as printed and in the intended reading (solvers/de.py): the distinct "
+            "designs found over the seeds, the pseudo-objective and its FO = |min θ4| (interior angle), the "
+            "rocker swing, the transmission-angle range, and whether the design meets our constraints "
+            "(fine grid). First rows: the paper's own design under both readings.")
+
+
+CSV_COLUMNS = ("objective", "solver", "seed", "status", "success", "converged", "fun", "max_violation",
+               "wall_time_s", "nfev", "nit", "r1_mm", "r2_mm", "r3_mm", "r4_mm", "rocker_range_deg",
+               "distance_to_ipopt_best_mm", "distance_to_paper_design_mm", "message")
+
+
+def csv_text(records: Sequence[dict], summary: dict) -> str:
+    """One row per case. Pure."""
+    best = {r["objective"]: r["best_lengths_mm"] for r in summary["rows"] if r["solver"] == SOLVER_IPOPT}
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(CSV_COLUMNS)
+    for rec in records:
+        c, d = rec["case"], rec["result"] or {}
+        x = d.get("lengths_mm") or [math.nan] * 4
+        ref = best.get(c["objective"])
+        w.writerow([c["objective"], c["solver"], c["seed"], rec["status"], d.get("success"), d.get("converged"),
+                    d.get("fun"), d.get("max_violation"), d.get("wall_time_s"), d.get("nfev"), d.get("nit"),
+                    *x, d.get("rocker_range_deg"), _dist(x, ref) if ref else None,
+                    _dist(x, PAPER_LENGTHS_MM), d.get("message") or rec.get("error")])
+    return buf.getvalue()
+
+
+TABLE_COLUMNS = [("objective", "Objective"), ("solver", "Solver"), ("verified_text", "Verified"),
+                 ("best", "Best"), ("median", "Median"), ("max_violation", "Max viol."),
+                 ("median_wall_time_s", "Time (s)"), ("median_nfev", "f-evals"),
+                 ("median_distance_mm", "Dist. (mm)"), ("best_to_paper_design_mm", "To paper (mm)")]
+
+
+def table_rows(summary: dict) -> list[dict]:
+    return [{**r, "objective": f"{r['objective']} ({r['unit']})", "verified_text": f"{r['verified']}/{r['cases']}"}
+            for r in summary["rows"]]
+
+
+def table_caption(config: CompareConfig) -> str:
+    return (f"IPOPT (best of {config.ipopt_starts} generated starts) against differential evolution over "
+            f"{len(config.seeds)} seeds, {config.points} crank angles; every design verified on the 0.01° grid. "
+            f"Best/median over the verified designs; time and f-evals are medians per seed; Dist.: median "
+            f"distance of the verified designs to IPOPT's best; To paper: best design to 280/104/235/164 mm. "
+            f"Scale: {_scale_note(config)}.")
+
+
+TABLE_NOTES = (
+    "ipopt-band: IPOPT allowed DE's rocker-range band (|range − target| ≤ 5e-5 · target), the reference "
+    "for a DE gain that the band buys.",
+    "f-evals: IPOPT's objective evaluations summed over its starts; DE's individuals evaluated "
+    "(scipy's own nfev counts vectorised calls).",
+    "de-paper-*: the paper's pseudo-objective (eqs 24–31) as printed / intended; verified against our "
+    "constraints, so Verified counts designs that also meet them.",
+)
+
+
+def _objective_time_figure(records, config, stem, dpi=150):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from .figures import save_figure
+
+    objs = list(config.objectives)
+    fig = Figure(figsize=(3.2 * len(objs), 3.2), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = np.atleast_1d(fig.subplots(1, len(objs), squeeze=False)).ravel()
+    markers = {SOLVER_IPOPT: "o", SOLVER_BAND: "s", SOLVER_DE: "^", "de-paper-printed": "X",
+               "de-paper-intended": "P"}
+    for ax, objective in zip(axes, objs):
+        mine = [r for r in records if r["status"] == "ok" and r["case"]["objective"] == objective
+                and r["result"]["fun"] is not None]
+        ref = [r["result"]["fun"] for r in mine if r["case"]["solver"] == SOLVER_IPOPT and r["result"]["success"]]
+        f_ref = min(ref) if ref else 1.0
+        for k, solver in enumerate(SOLVER_ORDER):
+            pts = [(r["result"]["wall_time_s"], r["result"]["fun"], r["result"]["success"])
+                   for r in mine if r["case"]["solver"] == solver]
+            if not pts:
+                continue
+            t, f, s = (np.array(v, dtype=float) for v in zip(*pts))
+            rel = (f - f_ref) / abs(f_ref)
+            colour = f"C{k}"
+            if np.any(s > 0):
+                ax.scatter(t[s > 0], rel[s > 0], marker=markers[solver], color=colour, label=solver, s=22)
+            if np.any(s == 0):
+                ax.scatter(t[s == 0], rel[s == 0], marker=markers[solver], s=22, facecolors="none",
+                           edgecolors=colour, label=f"{solver} (not verified)")
+        ax.set_xscale("log")
+        ax.set_yscale("symlog", linthresh=1e-7)
+        ax.axhline(0.0, color="0.4", lw=0.6)
+        ax.margins(y=0.12)
+        ax.set_xlabel("wall time per seed (s)")
+        ax.set_ylabel(f"({objective} − IPOPT best) / |IPOPT best|")
+        ax.set_title(f"{objective} (IPOPT best {f_ref:.6g} {UNITS[objective]})", fontsize=8)
+        ax.grid(True, lw=0.4, alpha=0.5)
+        ax.legend(fontsize=6)
+    return save_figure(fig, stem, dpi)
+
+
+def design_panels(summary: dict) -> dict:
+    """Label -> lengths for the designs figure: the paper's design, then IPOPT's and DE's best
+    for each objective (crank-rockers only)."""
+    out = {"paper's design": list(PAPER_LENGTHS_MM)}
+    for r in summary["rows"]:
+        if r["solver"] in (SOLVER_IPOPT, SOLVER_DE) and r["best_lengths_mm"]:
+            out[f"{r['solver'].upper()} · {r['objective']}"] = r["best_lengths_mm"]
+    return out
+
+
+def write_outputs(records, config: CompareConfig, out_dir, dpi: int = 150) -> dict:
+    """CSV, summary.json, the LaTeX table and the figures; returns the summary."""
+    from . import figures, latex
+
+    out_dir = Path(out_dir)
+    summary = aggregate(records, config)
+    write_text(out_dir / "cases.csv", csv_text(records, summary))
+    latex.write_table(table_rows(summary), TABLE_COLUMNS, out_dir / "nlp_vs_de.tex", table_caption(config),
+                      "tab:nlp_vs_de", TABLE_FORMATS, notes=TABLE_NOTES)
+    files = ["cases.csv", "nlp_vs_de.tex"]
+    if config.paper_readings and "paper" in config.objectives:
+        latex.write_table(paper_reading_rows(records, config), PAPER_TABLE_COLUMNS, out_dir / "paper_de.tex",
+                          paper_table_caption(config), "tab:paper_de", PAPER_TABLE_FORMATS)
+        files.append("paper_de.tex")
+    figures.plot_designs(design_panels(summary), out_dir / "designs", dpi=dpi)
+    _objective_time_figure(records, config, out_dir / "objective_vs_time", dpi)
+    summary = {"tool": "ankle-design compare", **summary, "config": dataclasses.asdict(config),
+               "versions": _versions(),
+               "files": [*files, "designs.png", "designs.pdf", "objective_vs_time.png",
+                         "objective_vs_time.pdf", "summary.json"]}
+    write_text(out_dir / "summary.json", json.dumps(jsonable(summary), indent=2, allow_nan=False) + "\n")
+    return summary
+
+
+TABLE_FORMATS = {"best": ".6g", "median": ".6g", "max_violation": ".1e", "median_wall_time_s": ".3g",
+                 "median_nfev": ".0f", "median_distance_mm": ".3g", "best_to_paper_design_mm": ".1f"}
+
+
+# --- the reproduce section --------------------------------------------------------------------------
+
+def reproduce_section(ctx) -> None:
+    """``ankle-design reproduce``'s "nlp_vs_de": the study at the reproduce grid and seeds
+    (fewer with --quick), records under data/nlp_vs_de/, tables/nlp_vs_de.tex, figures/designs."""
+    from . import figures
+
+    quick = ctx.config.quick
+    config = CompareConfig(seeds=tuple(ctx.config.active_seeds), points=ctx.config.grid_points,
+                           ipopt_starts=2 if quick else 4, de_maxiter=1000 if quick else 3000,
+                           de_tol=1e-6 if quick else 1e-8, de_popsize=10 if quick else 15,
+                           jobs=1 if quick else 2)
+    data_dir = ctx.data_path("nlp_vs_de/records").parent
+    outcome = run_study(config, ctx.config.design, data_dir)
+    records = outcome["records"]
+    summary = aggregate(records, config)
+    ctx.paragraph(f"{_scale_note(config).capitalize()}. Findings: " + " ".join(f + "." for f in summary["findings"]))
+    ctx.table("nlp_vs_de", table_rows(summary), TABLE_COLUMNS, table_caption(config), TABLE_FORMATS,
+              notes=TABLE_NOTES)
+    if config.paper_readings:
+        ctx.table("paper_de", paper_reading_rows(records, config), PAPER_TABLE_COLUMNS,
+                  paper_table_caption(config), PAPER_TABLE_FORMATS)
+    panels = design_panels(summary)
+    ctx.figure("designs", "The paper's design and the best verified design of IPOPT and of DE for each "
+               f"objective, each at its two dead centres ({_scale_note(config)}).",
+               lambda stem: figures.plot_designs(panels, stem, dpi=ctx.dpi), width=1.0)
+    ctx.figure("nlp_vs_de_time", "Objective against wall time per seed, each solver and objective "
+               "(hollow: not verified feasible).",
+               lambda stem: _objective_time_figure(records, config, stem, ctx.dpi), width=1.0)
+    csv_path = data_dir / "cases.csv"
+    write_text(csv_path, csv_text(records, summary))
+    ctx.file(csv_path, "one row per (objective, solver, seed) case of the NLP-versus-DE study (CSV)")
+    ctx.summary.update({"headline": summary["headline"], "findings": summary["findings"],
+                        "scale": summary["scale"], "errors": summary["errors"],
+                        "seeds": list(config.seeds), "points": config.points,
+                        "cases_run": outcome["ran"], "cases_reused": outcome["skipped"]})
+
+
+# --- command line -----------------------------------------------------------------------------------
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    d = CompareConfig()
+    parser.add_argument("--seeds", type=int, default=len(d.seeds), metavar="K",
+                        help="seeds 0..K-1 for DE and the IPOPT start generator (default: %(default)s)")
+    parser.add_argument("--out", metavar="DIR", default="results/compare",
+                        help="output directory; records in DIR/records/ (default: %(default)s)")
+    parser.add_argument("--objectives", nargs="+", choices=OBJECTIVES, default=list(d.objectives),
+                        help="objectives to compare (default: all)")
+    parser.add_argument("--ground-mm", default=str(d.ground_mm), metavar="MM|free",
+                        help="fixed ground link, mm, or 'free' (default: %(default)s, the paper's)")
+    parser.add_argument("--points", type=int, default=d.points, help="crank-grid points (default: %(default)s)")
+    parser.add_argument("--starts", type=int, default=d.ipopt_starts,
+                        help="IPOPT: generated starts per seed (default: %(default)s)")
+    parser.add_argument("--de-maxiter", type=int, default=d.de_maxiter, help="DE generations (default: %(default)s)")
+    parser.add_argument("--de-tol", type=float, default=d.de_tol, help="DE relative tolerance (default: %(default)s)")
+    parser.add_argument("--no-paper-readings", action="store_true",
+                        help="leave out the paper's DE (printed and intended pseudo-objective)")
+    parser.add_argument("--jobs", type=int, default=d.jobs,
+                        help="processes, one objective each (default: %(default)s)")
+    parser.add_argument("--no-progress", action="store_true", help="no per-case lines on stderr")
+
+
+def config_from_args(args) -> CompareConfig:
+    if args.seeds < 1:
+        raise ValueError(f"--seeds = {args.seeds}: expected at least 1")
+    ground = None if str(args.ground_mm).lower() == "free" else float(args.ground_mm)
+    return CompareConfig(seeds=tuple(range(args.seeds)), objectives=tuple(args.objectives), ground_mm=ground,
+                         points=args.points, ipopt_starts=args.starts, de_maxiter=args.de_maxiter,
+                         de_tol=args.de_tol, paper_readings=not args.no_paper_readings, jobs=args.jobs)
+
+
+def run(args) -> int:
+    """The CLI: run the study (resuming), write the outputs, print the findings."""
+    config = config_from_args(args)
+    out = Path(args.out)
+    t0 = time.perf_counter()
+    outcome = run_study(config, Design(), out, progress=not args.no_progress)
+    summary = write_outputs(outcome["records"], config, out)
+    print(f"compare: {len(outcome['records'])} cases ({outcome['ran']} run, {outcome['skipped']} reused) "
+          f"in {time.perf_counter() - t0:.1f} s -> {out}/")
+    print(f"  scale: {summary['scale']}")
+    for f in summary["findings"]:
+        print(f"  {f}")
+    print(f"  table {out / 'nlp_vs_de.tex'}, CSV {out / 'cases.csv'}, figures {out / 'designs.pdf'}, "
+          f"{out / 'objective_vs_time.pdf'}, summary {out / 'summary.json'}")
+    if summary["errors"]:
+        print(f"  cases that raised: {', '.join(summary['errors'])}")
+        return 1
+    return 0
+
+
+def main(argv=None) -> int:
+    from .cli import main as cli_main
+
+    return cli_main(["compare", *(argv if argv is not None else sys.argv[1:])])
+
+
+if __name__ == "__main__":
+    sys.exit(main())
