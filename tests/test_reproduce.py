@@ -169,10 +169,10 @@ def test_register_section_rules(monkeypatch):
         reproduce.register_section("kinematics", "again", lambda ctx: None)
     with pytest.raises(ValueError, match="no such section"):
         reproduce.register_section("x", "x", lambda ctx: None, after="nope")
-    reproduce.register_section("nlp_vs_de", "NLP versus DE", lambda ctx: None, after="kinematics")
-    assert [s.name for s in reproduce.SECTIONS][:2] == ["kinematics", "nlp_vs_de"]
-    reproduce.register_section("nlp_vs_de", "NLP versus DE (v2)", lambda ctx: None, replace=True)
-    assert sum(s.name == "nlp_vs_de" for s in reproduce.SECTIONS) == 1
+    reproduce.register_section("example", "An example", lambda ctx: None, after="kinematics")
+    assert [s.name for s in reproduce.SECTIONS][:2] == ["kinematics", "example"]
+    reproduce.register_section("example", "An example (v2)", lambda ctx: None, replace=True)
+    assert sum(s.name == "example" for s in reproduce.SECTIONS) == 1
 
 
 def test_unknown_section_name_exits_2(tmp_path, capsys):
