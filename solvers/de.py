@@ -28,11 +28,13 @@ The rocker-range equality cannot be hit exactly by a population method. DE keeps
 :data:`solvers.verify.VERIFY_TOLERANCE`, i.e. 0.004 deg at 80 deg), so a DE design passes the
 same fine-grid check as IPOPT's without any help. The band is a relaxation the NLP does not
 get: on an objective that the range constraint holds back, DE's optimum is better than
-IPOPT's by what the band buys (measured: ~1e-4 relative). A tighter band costs DE dearly
-(1e-6: 4-6x the generations; 1e-7: no convergence in 3000 generations) - measured, see
-BENCHMARKS.md. ``polish=True`` adds a local SLSQP step on the same numpy rows with the exact
-equality (our polish, not scipy's, which would use the band); the DE point is kept when the
-polished one does not verify.
+IPOPT's by what the band buys (measured at N = 360, ground 280 mm: 3e-5 to 8e-5 relative;
+IPOPT allowed the same band reaches DE's value, ``ankle-design compare``). A tighter band
+costs DE dearly (measured, same setting, 3 seeds per objective: band 1e-6 takes 4-6x the
+generations, 1100-2900 against 210-540; band 1e-7 does not converge in 3000 generations and
+stops 4-69 % above the optimum). ``polish=True`` adds a local SLSQP step on the same numpy
+rows with the exact equality (our polish, not scipy's, which would use the band); the DE
+point is kept when the polished one does not verify.
 
 ``success`` = scipy's own success (converged by ``tol`` within ``maxiter``; with
 constraints that implies a feasible population) *and* the fine-grid check of

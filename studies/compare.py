@@ -554,13 +554,26 @@ def _objective_time_figure(records, config, stem, dpi=150):
     return save_figure(fig, stem, dpi)
 
 
+SAME_DESIGN_MM = 1.0  # DE's best within this of IPOPT's shares IPOPT's panel in the figure
+
+
 def design_panels(summary: dict) -> dict:
-    """Label -> lengths for the designs figure: the paper's design, then IPOPT's and DE's best
-    for each objective (crank-rockers only)."""
+    """Label -> lengths for the designs figure: the paper's design, then for each objective
+    IPOPT's best verified design, titled with DE's distance from it, and DE's own panel only
+    when DE's best is more than :data:`SAME_DESIGN_MM` away (or IPOPT has none)."""
     out = {"paper's design": list(PAPER_LENGTHS_MM)}
-    for r in summary["rows"]:
-        if r["solver"] in (SOLVER_IPOPT, SOLVER_DE) and r["best_lengths_mm"]:
-            out[f"{r['solver'].upper()} · {r['objective']}"] = r["best_lengths_mm"]
+    rows = {(r["objective"], r["solver"]): r for r in summary["rows"]}
+    for objective in dict.fromkeys(r["objective"] for r in summary["rows"]):
+        ip, dr = rows.get((objective, SOLVER_IPOPT)), rows.get((objective, SOLVER_DE))
+        ip_x = ip["best_lengths_mm"] if ip else None
+        de_x = dr["best_lengths_mm"] if dr else None
+        if ip_x and de_x and _dist(ip_x, de_x) <= SAME_DESIGN_MM:
+            out[f"{objective}: IPOPT (DE within {_dist(ip_x, de_x):.2g} mm)"] = ip_x
+            continue
+        if ip_x:
+            out[f"{objective}: IPOPT"] = ip_x
+        if de_x:
+            out[f"{objective}: DE"] = de_x
     return out
 
 
@@ -615,8 +628,9 @@ def reproduce_section(ctx) -> None:
         ctx.table("paper_de", paper_reading_rows(records, config), PAPER_TABLE_COLUMNS,
                   paper_table_caption(config), PAPER_TABLE_FORMATS)
     panels = design_panels(summary)
-    ctx.figure("designs", "The paper's design and the best verified design of IPOPT and of DE for each "
-               f"objective, each at its two dead centres ({_scale_note(config)}).",
+    ctx.figure("designs", "The paper's design and, for each objective, the best verified design of IPOPT "
+               f"(and of DE, drawn apart only when it is more than {SAME_DESIGN_MM:g} mm away), each at its two "
+               f"dead centres ({_scale_note(config)}).",
                lambda stem: figures.plot_designs(panels, stem, dpi=ctx.dpi), width=1.0)
     ctx.figure("nlp_vs_de_time", "Objective against wall time per seed, each solver and objective "
                "(hollow: not verified feasible).",
