@@ -43,7 +43,8 @@ def save_figure(fig: Figure, stem, dpi: int = 150, formats: Sequence[str] = FORM
     for fmt in formats:
         path = Path(f"{stem}.{fmt}")
         with atomic_path(path) as tmp:
-            fig.savefig(tmp, format=fmt, dpi=dpi,
+            # "tight" keeps titles of equal-aspect, axis-less panels inside the canvas
+            fig.savefig(tmp, format=fmt, dpi=dpi, bbox_inches="tight", pad_inches=0.05,
                         metadata=_PDF_METADATA if fmt == "pdf" else None)
         paths.append(path)
     return paths
