@@ -647,42 +647,81 @@ def reproduce_section(ctx) -> None:
 # --- command line -----------------------------------------------------------------------------------
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    # Defaults are None so that a --config file is only overridden by options actually
+    # given; the help shows the built-in defaults.
     d = CompareConfig()
-    parser.add_argument("--seeds", type=int, default=len(d.seeds), metavar="K",
-                        help="seeds 0..K-1 for DE and the IPOPT start generator (default: %(default)s)")
-    parser.add_argument("--out", metavar="DIR", default="results/compare",
-                        help="output directory; records in DIR/records/ (default: %(default)s)")
-    parser.add_argument("--objectives", nargs="+", choices=OBJECTIVES, default=list(d.objectives),
-                        help="objectives to compare (default: all)")
-    parser.add_argument("--ground-mm", default=str(d.ground_mm), metavar="MM|free",
-                        help="fixed ground link, mm, or 'free' (default: %(default)s, the paper's)")
-    parser.add_argument("--points", type=int, default=d.points, help="crank-grid points (default: %(default)s)")
-    parser.add_argument("--starts", type=int, default=d.ipopt_starts,
-                        help="IPOPT: generated starts per seed (default: %(default)s)")
-    parser.add_argument("--de-maxiter", type=int, default=d.de_maxiter, help="DE generations (default: %(default)s)")
-    parser.add_argument("--de-tol", type=float, default=d.de_tol, help="DE relative tolerance (default: %(default)s)")
-    parser.add_argument("--no-paper-readings", action="store_true",
-                        help="leave out the paper's DE (printed and intended pseudo-objective)")
-    parser.add_argument("--jobs", type=int, default=d.jobs,
-                        help="processes, one objective each (default: %(default)s)")
-    parser.add_argument("--no-progress", action="store_true", help="no per-case lines on stderr")
+    arg = parser.add_argument
+    arg("--config", metavar="FILE", default=None,
+        help="TOML file: CompareConfig's keys at the top level (seeds = [0, 1, 2], points = 720, "
+        "ground_mm = 280.0, ...) and a [design] table (e.g. [design.load] force_n = 100, N); "
+        "options given here override it (default: none)")
+    arg("--seeds", type=int, default=None, metavar="K",
+        help=f"seeds 0..K-1 for DE and the IPOPT start generator (default: {len(d.seeds)})")
+    arg("--out", metavar="DIR", default="results/compare",
+        help="output directory; records in DIR/records/ (default: %(default)s)")
+    arg("--objectives", nargs="+", choices=OBJECTIVES, default=None,
+        help="objectives to compare (default: all)")
+    arg("--ground-mm", default=None, metavar="MM|free",
+        help=f"fixed ground link, mm, or 'free' (default: {d.ground_mm}, the paper's)")
+    arg("--points", type=int, default=None, help=f"crank-grid points (default: {d.points})")
+    arg("--starts", type=int, default=None,
+        help=f"IPOPT: generated starts per seed (default: {d.ipopt_starts})")
+    arg("--de-maxiter", type=int, default=None, help=f"DE generations (default: {d.de_maxiter})")
+    arg("--de-tol", type=float, default=None, help=f"DE relative tolerance (default: {d.de_tol:g})")
+    arg("--no-paper-readings", action="store_true",
+        help="leave out the paper's DE (printed and intended pseudo-objective)")
+    arg("--jobs", type=int, default=None, help=f"processes, one objective each (default: {d.jobs})")
+    arg("--no-progress", action="store_true", help="no per-case lines on stderr")
+
+
+def load_settings(path) -> tuple[CompareConfig, Design]:
+    """CompareConfig and Design from a TOML file (defaults without one); errors name the key."""
+    from .config import ConfigError, from_table, load_toml
+
+    if path is None:
+        return CompareConfig(), Design()
+    table = dict(load_toml(path))
+    try:
+        design = from_table(Design, table.pop("design", {}), prefix="design")
+        return from_table(CompareConfig, table), design
+    except ConfigError as exc:
+        raise ConfigError(f"config file {str(path)!r}: {exc}") from None
 
 
 def config_from_args(args) -> CompareConfig:
-    if args.seeds < 1:
-        raise ValueError(f"--seeds = {args.seeds}: expected at least 1")
-    ground = None if str(args.ground_mm).lower() == "free" else float(args.ground_mm)
-    return CompareConfig(seeds=tuple(range(args.seeds)), objectives=tuple(args.objectives), ground_mm=ground,
-                         points=args.points, ipopt_starts=args.starts, de_maxiter=args.de_maxiter,
-                         de_tol=args.de_tol, paper_readings=not args.no_paper_readings, jobs=args.jobs)
+    return settings_from_args(args)[0]
+
+
+def settings_from_args(args) -> tuple[CompareConfig, Design]:
+    base, design = load_settings(getattr(args, "config", None))
+    given = {}
+    if args.seeds is not None:
+        if args.seeds < 1:
+            raise ValueError(f"--seeds = {args.seeds}: expected at least 1")
+        given["seeds"] = tuple(range(args.seeds))
+    if args.objectives is not None:
+        given["objectives"] = tuple(args.objectives)
+    if args.ground_mm is not None:
+        text = str(args.ground_mm).strip().lower()
+        try:
+            given["ground_mm"] = None if text == "free" else float(text)
+        except ValueError:
+            raise ValueError(f"--ground-mm = {args.ground_mm!r}: expected a length in mm or 'free'") from None
+    for opt, name in (("points", "points"), ("starts", "ipopt_starts"), ("de_maxiter", "de_maxiter"),
+                      ("de_tol", "de_tol"), ("jobs", "jobs")):
+        if getattr(args, opt) is not None:
+            given[name] = getattr(args, opt)
+    if args.no_paper_readings:
+        given["paper_readings"] = False
+    return dataclasses.replace(base, **given), design
 
 
 def run(args) -> int:
     """The CLI: run the study (resuming), write the outputs, print the findings."""
-    config = config_from_args(args)
+    config, design = settings_from_args(args)
     out = Path(args.out)
     t0 = time.perf_counter()
-    outcome = run_study(config, Design(), out, progress=not args.no_progress)
+    outcome = run_study(config, design, out, progress=not args.no_progress)
     summary = write_outputs(outcome["records"], config, out)
     print(f"compare: {len(outcome['records'])} cases ({outcome['ran']} run, {outcome['skipped']} reused) "
           f"in {time.perf_counter() - t0:.1f} s -> {out}/")
