@@ -21,7 +21,7 @@ from matplotlib.figure import Figure
 
 from formulation.design import LinkLengths
 from formulation.grashof import describe_failure
-from formulation.kinematics import dead_centre_crank_angles, joint_positions
+from formulation.kinematics import dead_centre_crank_angles, joint_positions, rocker_range
 
 from .atomic import atomic_path
 
@@ -35,6 +35,14 @@ def _figure(width_in=6.4, height_in=4.0, **kw) -> Figure:
     fig = Figure(figsize=(width_in, height_in), layout="constrained", **kw)
     FigureCanvasAgg(fig)
     return fig
+
+
+def _mechanism_panel(ax, xlim, ylim) -> None:
+    """Common frame of the drawn-mechanism panels: shared limits, true shape, no axes."""
+    ax.set_xlim(*xlim)
+    ax.set_ylim(*ylim)
+    ax.set_aspect("equal")
+    ax.set_axis_off()
 
 
 def save_figure(fig: Figure, stem, dpi: int = 150, formats: Sequence[str] = FORMATS) -> list[Path]:
@@ -240,10 +248,7 @@ def plot_mechanism_poses(lengths_mm, crank_angles_deg: Sequence[float], stem, *,
         ax.plot(*b_path.T, color=LINK_COLOURS["rocker"], lw=0.6, alpha=0.4)
         _draw_linkage(ax, poses[k], lw=2.0, joint_size=4)
         ax.set_title(f"({chr(ord('a') + k)}) " + r"$\theta_2$" + f" = {angles[k]:g}°", fontsize=8)
-        ax.set_xlim(*xlim)
-        ax.set_ylim(*ylim)
-        ax.set_aspect("equal")
-        ax.set_axis_off()
+        _mechanism_panel(ax, xlim, ylim)
     _link_legend(fig)
     return save_figure(fig, stem, dpi)
 
@@ -299,12 +304,8 @@ def plot_designs(designs: Mapping[str, Sequence[float]], stem, *, dpi: int = 150
         ax.plot(*b_path.T, color=LINK_COLOURS["rocker"], lw=0.6, alpha=0.5)
         _draw_linkage(ax, poses[0], lw=2.0, joint_size=4)
         _draw_linkage(ax, poses[1], alpha=0.35, lw=2.0, joint_size=4)
-        swing = math.degrees(abs(
-            math.atan2(*(poses[1][2] - poses[1][3])[::-1]) - math.atan2(*(poses[0][2] - poses[0][3])[::-1])))
+        swing = math.degrees(float(rocker_range(*r)))
         ax.set_title(f"{label}\n{' / '.join(f'{v:.1f}' for v in r)} mm, swing {swing:.2f}°", fontsize=8)
-        ax.set_xlim(*xlim)
-        ax.set_ylim(*ylim)
-        ax.set_aspect("equal")
-        ax.set_axis_off()
+        _mechanism_panel(ax, xlim, ylim)
     _link_legend(fig)
     return save_figure(fig, stem, dpi)
