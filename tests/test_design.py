@@ -48,7 +48,7 @@ def test_valid_values_are_accepted(cls, base, name):
     assert getattr(obj, name) == 0.3
 
 
-@pytest.mark.parametrize("index, name", enumerate(["ground_mm", "crank_mm", "coupler_mm", "rocker_mm"]))
+@pytest.mark.parametrize("index, name", list(enumerate(["ground_mm", "crank_mm", "coupler_mm", "rocker_mm"])))
 @pytest.mark.parametrize("bad", [0, -104.0, math.nan, math.inf, "104", False])
 def test_from_mm_names_the_mm_field(index, name, bad):
     values = [280.0, 104.0, 235.0, 164.0]
