@@ -26,7 +26,7 @@ from formulation.problem import (EPIGRAPH_OBJECTIVES, LENGTH_SCALE_M, ROW_BOUNDS
                                  smooth_objective, violation)
 from .ipopt import (ACTIVE_TOLERANCE, DEFAULT_IPOPT_OPTIONS, WARM_START_OPTIONS, IpoptDesignSolver,
                     bounds_and_start, check_start, epigraph_start, per_angle_function, solver_stats,
-                    symbols)
+                    symbols, unverified_summary)
 from .result import DesignResult
 from .verify import verify
 
@@ -156,9 +156,12 @@ class ExchangeDesignSolver:
         wall = time.perf_counter() - t0
         lengths_mm = tuple(float(v) * LENGTH_SCALE_M * 1000 for v in x[:4])
         if not converged:
+            message = status
+            if all(math.isfinite(v) for v in lengths_mm):
+                message += "; " + unverified_summary(verify(lengths_mm, config, design), config)
             return DesignResult(solver="ipopt-exchange", objective=config.objective, x=lengths_mm,
                                 fun=math.nan, success=False, converged=False, status=status,
-                                message=status, nit=nit, nfev=nfev, wall_time_s=wall,
+                                message=message, nit=nit, nfev=nfev, wall_time_s=wall,
                                 x0=tuple(map(float, x0_mm)), seed=seed,
                                 extra={"rounds": rounds, "slots_used": len(chosen)})
         exchanged = rounds < self.max_rounds or not new

@@ -56,6 +56,14 @@ class _Rows:
     slices: dict  # group -> slice into g
 
 
+def unverified_summary(check, config: ProblemConfig) -> str:
+    """What the design a failed solve stopped at does, in words, for the result's message."""
+    return (f"IPOPT stopped at a design that swings {check.rocker_range_deg:.2f} deg (target "
+            f"{config.target_range_deg:g} deg), transmission angle {check.transmission_angle_extremes_deg[0]:.1f}"
+            f"..{check.transmission_angle_extremes_deg[1]:.1f} deg, worst violation "
+            f"{check.max_violation:.3g} in {check.worst_group}")
+
+
 def solver_stats(solver) -> dict:
     """``solver.stats()``, or {} when the call never reached IPOPT (CasADi then has none)."""
     try:
@@ -229,6 +237,8 @@ class IpoptDesignSolver:
                        if min(abs(v - lb), abs(v - ub)) <= ACTIVE_TOLERANCE)
         success = converged and check.feasible
         message = stats.get("return_status", "unknown")
+        if not converged:
+            message += "; " + unverified_summary(check, config)
         if converged and not check.feasible:
             message += (f"; but the fine-grid check failed: {check.worst_group} violated by "
                         f"{check.max_violation:.3g} > {check.tolerance:g}")
