@@ -30,7 +30,9 @@ DEFAULT_IPOPT_OPTIONS = {
     "ipopt.sb": "yes",
     "ipopt.tol": 1e-9,
     "ipopt.constr_viol_tol": 1e-9,
-    "ipopt.max_iter": 300,
+    # 300 left 2 of 10 torque starts at N = 3600 unconverged; they converge in 181 and 737
+    # iterations (BENCHMARKS.md), so the cap is generous: a stalled solve still reports failure.
+    "ipopt.max_iter": 1000,
     "ipopt.mu_strategy": "adaptive",
     # MUMPS's default ordering handles the KKT's few dense columns (every row depends on all
     # four lengths) poorly; AMD roughly halved the solve time at N = 360 (359 -> 207 ms).
