@@ -56,8 +56,9 @@ from .atomic import write_text
 from .report import jsonable
 
 SOLVER_IPOPT, SOLVER_DE, SOLVER_BAND = "ipopt", "de", "ipopt-band"
+SOLVER_EXCHANGE = "ipopt-exchange"
 PAPER_SOLVERS = ("de-paper-printed", "de-paper-intended")
-SOLVER_ORDER = (SOLVER_IPOPT, SOLVER_BAND, SOLVER_DE, *PAPER_SOLVERS)
+SOLVER_ORDER = (SOLVER_IPOPT, SOLVER_EXCHANGE, SOLVER_BAND, SOLVER_DE, *PAPER_SOLVERS)
 PAPER_LENGTHS_MM = tuple(LinkLengths.paper().as_mm())
 UNITS = {"paper": "deg", "transmission": "deg", "torque": "N m", "compact": "mm"}
 AGREE_RTOL = 1e-3  # DE and IPOPT "agree" when their best objectives are this close (relative)
@@ -79,6 +80,7 @@ class CompareConfig:
     de_popsize: int = 15
     paper_readings: bool = True
     band_reference: bool = True
+    exchange: bool = True  # also the constraint-exchange IPOPT solver, same starts
     jobs: int = 1
 
     def __post_init__(self):
@@ -129,6 +131,8 @@ def plan(config: CompareConfig) -> list[Case]:
     for objective in config.objectives:
         for seed in config.seeds:
             cases.append(Case(objective, SOLVER_IPOPT, seed))
+            if config.exchange:
+                cases.append(Case(objective, SOLVER_EXCHANGE, seed))
             cases.append(Case(objective, SOLVER_DE, seed))
         if config.band_reference:
             cases.append(Case(objective, SOLVER_BAND, config.seeds[0]))
@@ -166,14 +170,18 @@ class _Solvers:
     def __init__(self):
         self._built, self.build_time_s = {}, {}
 
-    def get(self, problem: ProblemConfig):
+    def get(self, problem: ProblemConfig, exchange: bool = False):
+        from solvers.exchange import ExchangeDesignSolver
         from solvers.ipopt import IpoptDesignSolver
 
         key = problem.structure_key()
-        if key not in self._built:
-            solver = IpoptDesignSolver(problem)
-            self._built[key], self.build_time_s[key] = solver, solver.build_time_s
-        return self._built[key]
+        slot = (key, exchange)
+        if slot not in self._built:
+            solver = (ExchangeDesignSolver if exchange else IpoptDesignSolver)(problem)
+            self._built[slot] = solver
+            if not exchange:
+                self.build_time_s[key] = solver.build_time_s
+        return self._built[slot]
 
 
 def solve_case(case: Case, config: CompareConfig, design: Design, solvers: _Solvers):
@@ -185,6 +193,9 @@ def solve_case(case: Case, config: CompareConfig, design: Design, solvers: _Solv
     problem = config.problem(case.objective)
     if case.solver == SOLVER_IPOPT:
         return best_of_starts(solvers.get(problem), problem, design, seed=case.seed,
+                              n_starts=config.ipopt_starts)
+    if case.solver == SOLVER_EXCHANGE:
+        return best_of_starts(solvers.get(problem, exchange=True), problem, design, seed=case.seed,
                               n_starts=config.ipopt_starts)
     if case.solver == SOLVER_DE:
         return de.solve_de(problem, design, seed=case.seed, maxiter=config.de_maxiter,
@@ -522,7 +533,7 @@ def _objective_time_figure(records, config, stem, dpi=150):
     fig = Figure(figsize=(3.2 * len(objs), 3.2), layout="constrained")
     FigureCanvasAgg(fig)
     axes = np.atleast_1d(fig.subplots(1, len(objs), squeeze=False)).ravel()
-    markers = {SOLVER_IPOPT: "o", SOLVER_BAND: "s", SOLVER_DE: "^", "de-paper-printed": "X",
+    markers = {SOLVER_IPOPT: "o", SOLVER_EXCHANGE: "D", SOLVER_BAND: "s", SOLVER_DE: "^", "de-paper-printed": "X",
                "de-paper-intended": "P"}
     for ax, objective in zip(axes, objs):
         mine = [r for r in records if r["status"] == "ok" and r["case"]["objective"] == objective

@@ -20,8 +20,10 @@ TINY = CompareConfig(seeds=(0,), objectives=("compact", "paper"), points=36, ipo
 def test_plan_counts_and_names():
     cases = compare.plan(CompareConfig(seeds=(0, 1, 2), objectives=("paper", "torque")))
     per = {(c.objective, c.solver) for c in cases}
-    assert len([c for c in cases if c.objective == "paper"]) == 3 * 2 + 1 + 3 * 2
-    assert len([c for c in cases if c.objective == "torque"]) == 3 * 2 + 1
+    # per seed: ipopt, ipopt-exchange, de; one ipopt-band; for paper the two readings per seed
+    assert len([c for c in cases if c.objective == "paper"]) == 3 * 3 + 1 + 3 * 2
+    assert len([c for c in cases if c.objective == "torque"]) == 3 * 3 + 1
+    assert len(compare.plan(CompareConfig(seeds=(0, 1, 2), objectives=("torque",), exchange=False))) == 3 * 2 + 1
     assert ("torque", "de-paper-printed") not in per and ("paper", "de-paper-intended") in per
     assert len({c.name for c in cases}) == len(cases)
 
@@ -151,8 +153,9 @@ def test_cli_compare(tmp_path, capsys):
             "--de-maxiter", "300", "--de-tol", "1e-5", "--out", str(out), "--no-progress"]
     assert cli.main(argv) == 0
     text = capsys.readouterr().out
-    assert "compare: 3 cases (3 run, 0 reused)" in text and "ground link fixed at 280 mm" in text
-    assert cli.main(argv) == 0 and "(0 run, 3 reused)" in capsys.readouterr().out
+    # ipopt, ipopt-exchange, de, ipopt-band
+    assert "compare: 4 cases (4 run, 0 reused)" in text and "ground link fixed at 280 mm" in text
+    assert cli.main(argv) == 0 and "(0 run, 4 reused)" in capsys.readouterr().out
     assert cli.main(["compare", "--seeds", "0", "--out", str(out)]) == 2
     assert "--seeds" in capsys.readouterr().err
 
