@@ -38,12 +38,11 @@ fixes the scale.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 
-from . import backend as bk
 from .cycle import crank_grid, point_model
 from .design import Design, DesignError
 from .grashof import crank_rotation_margins
@@ -143,14 +142,32 @@ def _p(p, name):
     return p[PARAMETERS.index(name)]
 
 
+def model_at(r, p, theta2):
+    """:func:`formulation.cycle.point_model` at lengths ``r`` (m) with the load and section
+    taken from the parameter vector ``p``; numpy or CasADi."""
+    return point_model(r[0], r[1], r[2], r[3], theta2, _p(p, "load_fx_n"), _p(p, "load_fy_n"),
+                       _p(p, "load_arm_m"), _p(p, "area_m2"), _p(p, "second_moment_m4"), _p(p, "fibre_m"))
+
+
+# groups with one row per crank angle, named "group[k]"; the others keep a bare name when
+# they have a single row ("rocker_range")
+PER_ANGLE_PREFIXES = ("transmission", "stress", "singularity", "epigraph")
+
+
+def row_names(group: str, count: int) -> list[str]:
+    """The names of a group's rows: ``transmission_min[137]``, ``grashof[2]``, ``rocker_range``."""
+    if count == 1 and not group.startswith(PER_ANGLE_PREFIXES):
+        return [group]
+    return [f"{group}[{k}]" for k in range(count)]
+
+
 def per_angle_rows(r, p, theta2, objective: str, measure: str, t=None):
     """Per-crank-angle constraint rows {group: g} (lb/ub in :func:`row_bounds`).
 
     ``r`` = (r1, r2, r3, r4) metres, ``p`` the parameter vector, ``theta2`` a numpy array
     or a CasADi scalar. The same code serves both backends.
     """
-    m = point_model(r[0], r[1], r[2], r[3], theta2, _p(p, "load_fx_n"), _p(p, "load_fy_n"),
-                    _p(p, "load_arm_m"), _p(p, "area_m2"), _p(p, "second_moment_m4"), _p(p, "fibre_m"))
+    m = model_at(r, p, theta2)
     rows = {
         "transmission_min": m["gamma"] - _p(p, "gamma_min_rad"),
         "transmission_max": _p(p, "gamma_max_rad") - m["gamma"],
@@ -217,8 +234,7 @@ def objective_value(r, p, objective: str, theta2=None):
         return math.degrees(abs(math.pi - float(dead_centre_rocker_angles(*r)[1])))
     if objective == "compact":
         return 1000.0 * float(np.sum(r))
-    m = point_model(*r, theta2, _p(p, "load_fx_n"), _p(p, "load_fy_n"), _p(p, "load_arm_m"),
-                    _p(p, "area_m2"), _p(p, "second_moment_m4"), _p(p, "fibre_m"))
+    m = model_at(r, p, theta2)
     if objective == "transmission":
         return math.degrees(float(np.max(np.abs(m["gamma"] - np.pi / 2))))
     if objective == "torque":

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import replace
 
 import casadi as ca
 import numpy as np
@@ -22,12 +23,12 @@ import numpy as np
 from formulation.cycle import crank_grid
 from formulation.design import Design
 from formulation.problem import (EPIGRAPH_OBJECTIVES, LENGTH_SCALE_M, ROW_BOUNDS, ProblemConfig,
-                                 design_rows, evaluate_rows, parameter_vector, per_angle_rows,
+                                 design_rows, parameter_vector, per_angle_rows,
                                  smooth_objective, violation)
 from .ipopt import (ACTIVE_TOLERANCE, DEFAULT_IPOPT_OPTIONS, WARM_START_OPTIONS, IpoptDesignSolver,
                     bounds_and_start, check_start, epigraph_start, per_angle_function, solver_stats,
                     symbols, unverified_summary)
-from .result import DesignResult
+from .result import DesignResult, active_names
 from .verify import verify
 
 EXCHANGE_TOLERANCE = 1e-9  # a full-grid row violated by more than this gets its angle a slot
@@ -166,12 +167,11 @@ class ExchangeDesignSolver:
                                 extra={"rounds": rounds, "slots_used": len(chosen)})
         exchanged = rounds < self.max_rounds or not new
         check = verify(lengths_mm, config, design)
-        r = np.array(lengths_mm) / 1000.0
-        rows = evaluate_rows(r, p, config, grid)
-        grid_rows = self._grid_rows(r, p, x[4] if self.uses_epigraph else None, config, grid)
-        rows.update({g: v for g, v in grid_rows.items() if g.startswith("epigraph")})
-        active = tuple(name for g, v in rows.items() for name, val in _named(g, v)
-                       if _near_bound(g, val))
+        # the last round's full-grid rows are those of the answer
+        rows = {g: np.atleast_1d(np.asarray(v, dtype=float))
+                for g, v in design_rows(r, p, config.fixes_ground).items()}
+        rows.update(full)
+        active = active_names(rows, ACTIVE_TOLERANCE)
         success = converged and exchanged and check.feasible
         message = status if exchanged else f"{status}; exchange did not settle in {self.max_rounds} rounds"
         if converged and not check.feasible:
@@ -194,7 +194,6 @@ class ExchangeDesignSolver:
         if self._full is None:
             self._full = IpoptDesignSolver(self.config, self.options)
         res = self._full.solve(x0_mm, config=config, design=design, seed=seed)
-        from dataclasses import replace
         extra = {**res.extra, "rounds": rounds, "fell_back_to_full_nlp": True}
         return replace(res, solver="ipopt-exchange", nit=res.nit + nit, nfev=res.nfev + nfev,
                        wall_time_s=time.perf_counter() - t0, extra=extra,
@@ -208,14 +207,3 @@ def _tightest(group, values) -> int:
     slack = values if math.isfinite(lo) else -values
     return int(np.argmin(np.where(np.isfinite(slack), slack, -np.inf)))
 
-
-def _named(group, values):
-    values = np.atleast_1d(values)
-    if len(values) == 1 and not group.startswith(("transmission", "stress", "singularity", "epigraph")):
-        return [(group, float(values[0]))]
-    return [(f"{group}[{k}]", float(v)) for k, v in enumerate(values)]
-
-
-def _near_bound(group, value):
-    lo, hi = ROW_BOUNDS[group]
-    return min(abs(value - lo), abs(value - hi)) <= ACTIVE_TOLERANCE

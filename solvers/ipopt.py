@@ -18,10 +18,9 @@ import numpy as np
 from formulation.cycle import crank_grid
 from formulation.design import Design
 from formulation.problem import (EPIGRAPH_OBJECTIVES, LENGTH_SCALE_M, PARAMETERS, ROW_BOUNDS,
-                                 ProblemConfig, design_rows, epigraph_terms, parameter_vector,
-                                 per_angle_rows, smooth_objective)
-from formulation.cycle import point_model
-from .result import DesignResult
+                                 ProblemConfig, design_rows, epigraph_terms, model_at,
+                                 parameter_vector, per_angle_rows, row_names, smooth_objective)
+from .result import DesignResult, active_names
 from .verify import VERIFY_TOLERANCE, verify
 
 # String-keyed IPOPT options live here and only here.
@@ -76,8 +75,7 @@ def solver_stats(solver) -> dict:
 
 def epigraph_start(r_m, p, config: ProblemConfig) -> float:
     """max_k |h_k| on the config's grid at lengths ``r_m`` (a feasible start for t)."""
-    m = point_model(*r_m, crank_grid(config.points), *(p[PARAMETERS.index(k)] for k in (
-        "load_fx_n", "load_fy_n", "load_arm_m", "area_m2", "second_moment_m4", "fibre_m")))
+    m = model_at(r_m, p, crank_grid(config.points))
     h = np.asarray(epigraph_terms(m, p, config.objective), dtype=float)
     return float(np.nanmax(np.abs(h))) if np.any(np.isfinite(h)) else 1.0
 
@@ -150,7 +148,6 @@ class IpoptDesignSolver:
         r = [x[i] * LENGTH_SCALE_M for i in range(4)]
         t = x[4] if self.uses_epigraph else None
         per_angle, angle_groups = per_angle_function(c, x, p)
-        angle_rows = dict.fromkeys(angle_groups)
         grid = ca.DM(crank_grid(n)).T
         mapped = per_angle.map(n)(x, p, grid)  # (n_groups, n)
         drows = design_rows(r, p, c.fixes_ground)
@@ -160,8 +157,7 @@ class IpoptDesignSolver:
         def add(group, expr_list):
             nonlocal offset
             parts.extend(expr_list)
-            names.extend(f"{group}[{k}]" if len(expr_list) > 1 or group in angle_rows else group
-                         for k in range(len(expr_list)))
+            names.extend(row_names(group, len(expr_list)))
             groups.extend([group] * len(expr_list))
             lo, hi = ROW_BOUNDS[group]
             lb.extend([lo] * len(expr_list))
@@ -179,7 +175,6 @@ class IpoptDesignSolver:
         self._nlp = nlp
         self._solver = ca.nlpsol("ankle_design", "ipopt", nlp, self.options)
         self._warm_solver = None  # the same NLP with warm-start options, made on first use
-        self._g = ca.Function("g", [x, p], [nlp["g"]])
 
     def _warm(self):
         if self._warm_solver is None:
@@ -194,9 +189,6 @@ class IpoptDesignSolver:
                              f"NLP's {self.config.structure_key()}: build another solver")
         return parameter_vector(config, design)
 
-    def _epigraph_start(self, r_m, p):
-        return epigraph_start(r_m, p, self.config)
-
     def solve(self, x0_mm, config: ProblemConfig | None = None, design: Design | None = None,
               seed: int | None = None, warm_start: DesignResult | None = None) -> DesignResult:
         """Solve from ``x0_mm`` (or from a previous result with ``warm_start``). Never
@@ -207,7 +199,7 @@ class IpoptDesignSolver:
         if warm_start is not None:
             x0_mm = warm_start.x
         x0_mm = check_start(x0_mm)
-        t0_epi = self._epigraph_start(x0_mm / 1000.0, p) if self.uses_epigraph else None
+        t0_epi = epigraph_start(x0_mm / 1000.0, p, config) if self.uses_epigraph else None
         x0, lbx, ubx = bounds_and_start(config, x0_mm, t0_epi)
         args = dict(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=self.rows.lbg, ubg=self.rows.ubg)
         solver = self._solver
@@ -235,8 +227,7 @@ class IpoptDesignSolver:
         converged = bool(stats.get("success", False))
         check = verify(lengths_mm, config, design)
         constraints = {grp: g[s].tolist() for grp, s in self.rows.slices.items()}
-        active = tuple(name for name, v, lb, ub in zip(self.rows.names, g, self.rows.lbg, self.rows.ubg)
-                       if min(abs(v - lb), abs(v - ub)) <= ACTIVE_TOLERANCE)
+        active = active_names(constraints, ACTIVE_TOLERANCE)
         success = converged and check.feasible
         message = stats.get("return_status", "unknown")
         if not converged:

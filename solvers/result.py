@@ -11,8 +11,18 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from formulation.problem import ROW_BOUNDS, row_names
 
-PER_ANGLE_PREFIXES = ("transmission", "stress", "singularity", "epigraph")
+
+def active_names(constraints: dict, tolerance: float) -> tuple:
+    """Names of the rows within ``tolerance`` of a bound; ``constraints`` maps a group to
+    its row values (normalised: 0 is the limit)."""
+    out = []
+    for group, values in constraints.items():
+        lo, hi = ROW_BOUNDS[group]
+        out += [name for name, v in zip(row_names(group, len(values)), values)
+                if min(abs(v - lo), abs(v - hi)) <= tolerance]
+    return tuple(out)
 
 
 @dataclass(frozen=True)
@@ -41,13 +51,8 @@ class DesignResult:
     def named_constraints(self) -> dict:
         """Every constraint row's value by name, ``{"transmission_min[137]": 0.21, ...}``
         (the solver's grid; one-row groups keep their bare name)."""
-        out = {}
-        for group, values in self.constraints.items():
-            if len(values) == 1 and not group.startswith(PER_ANGLE_PREFIXES):
-                out[group] = values[0]
-            else:
-                out.update({f"{group}[{k}]": v for k, v in enumerate(values)})
-        return out
+        return {name: v for group, values in self.constraints.items()
+                for name, v in zip(row_names(group, len(values)), values)}
 
     @property
     def lengths_mm(self) -> list[float]:
