@@ -85,12 +85,8 @@ def test_console_script_in_a_subprocess():
     (["--load", "0"], "force_n"),
     (["--load-arm", "-5"], "arm_m"),
 ])
-def test_bad_input_exit_code_2_and_one_line(capsys, args, words):
+def test_bad_input_exit_code_2_and_one_line(capsys, assert_cli_error, args, words):
     code = main(["analyze", "--json", *args])
     out, err = capsys.readouterr()
-    assert code == 2
-    assert out == ""
-    assert "Traceback" not in err
-    assert err.endswith("\n") and err.count("\n") == 1, err
-    assert err.startswith("ankle-design analyze: error: ")
+    assert_cli_error(code, out, err, "analyze")
     assert words in err

@@ -589,14 +589,10 @@ def _exit_code(argv):
     (["--objective", "nope"], "--objective"),
     (["--bounds-mm", "300", "100"], "upper_mm"),
 ])
-def test_cli_invalid_options_exit_2(capsys, args, words):
+def test_cli_invalid_options_exit_2(capsys, assert_cli_error, args, words):
     code = _exit_code(["optimize", "--json", *args])
     out, err = capsys.readouterr()
-    assert code == 2
-    assert out == ""
-    assert "Traceback" not in err
-    assert err.endswith("\n") and err.count("\n") == 1, err  # one line, no usage block
-    assert err.startswith("ankle-design optimize: error: ")
+    assert_cli_error(code, out, err, "optimize")
     assert words in err
 
 
