@@ -24,7 +24,7 @@ from .cycle import crank_grid
 from .design import Design, DesignError, tube_area, tube_second_moment
 from .kinematics import smooth_form
 from .statics import pin_forces
-from .stress import LINKS, beam_resultants
+from .stress import beam_resultants
 
 # Common stock rectangular aluminium tubes, width x height x wall, mm (imperial 1/2" x 1"
 # family and metric sizes as sold by general stockists; replace with your supplier's list).
@@ -94,5 +94,3 @@ def check_tube(width_mm, height_mm, wall_mm, design: Design, resultants: dict) -
         "feasible": worst <= design.allowable_stress_pa,
     }
 
-
-LINK_NAMES = LINKS

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 from formulation.design import Design
 from formulation.problem import ProblemConfig
@@ -30,5 +31,4 @@ def best_of_starts(solver, config: ProblemConfig, design: Design, seed: int = 0,
     extra["successful_starts"] = len(ok)
     wall = sum(r.wall_time_s for r in results)
     nfev = sum(r.nfev for r in results)
-    from dataclasses import replace
     return replace(best, extra=extra, wall_time_s=wall, nfev=nfev)
