@@ -132,16 +132,58 @@ def test_dead_centre_positions_are_collinear_by_hand():
 
 # --- two formulations -----------------------------------------------------------------------------
 
+EPS = np.finfo(float).eps
+
+
+def law_of_cosines_error(a, b, o, b_error):
+    """First-order rounding-error bound of arccos((a^2 + b^2 - o^2) / (2 a b)), radians,
+    when ``b`` carries an absolute error ``b_error``: the argument's error (its own rounding,
+    eps times the sum of the squares' magnitudes, plus the propagated error of ``b``)
+    divided by the slope of arccos, sin(angle), which is never taken below sqrt(error) (at
+    an argument within the error of +-1, arccos errs by about sqrt(2 error), not more)."""
+    c = (a * a + b * b - o * o) / (2 * a * b)
+    dc = EPS * (a * a + b * b + o * o) / (2 * a * b) + np.abs((b * b - a * a + o * o) / (2 * a * b * b)) * b_error
+    return c, dc, dc / np.maximum(np.sqrt(np.maximum(1 - c * c, 0.0)), np.sqrt(dc))
+
+
 @FAST
 @given(crank_rockers(), crank_angles)
 def test_paper_form_equals_smooth_form_away_from_branch_points(r, angles):
+    r1, r2, r3, r4 = r
     theta2 = np.array(angles)
-    theta2 = theta2[np.abs(np.sin(theta2)) > 1e-6]  # eqs 2, 6-9: arccos(+-1) at 0 and 180 deg
-    assume(theta2.size)
-    p, s = paper_form(*r, theta2), smooth_form(*r, theta2)
-    np.testing.assert_allclose(wrap(p["theta3"] - s["theta3"]), 0, atol=1e-9)
-    np.testing.assert_allclose(wrap(p["theta4"] - s["theta4"]), 0, atol=1e-9)
-    np.testing.assert_allclose(p["gamma"], s["gamma"], rtol=0, atol=1e-12)
+    # The diagonal s of eq 1 carries the rounding error of s^2 = r1^2 + r2^2 - 2 r1 r2 cos,
+    # up to eps (r1 + r2)^2 absolute, so eps (r1 + r2)^2 / (2 s) in s (times 2: cos rounds too).
+    s = np.sqrt(r1**2 + r2**2 - 2 * r1 * r2 * np.cos(theta2))
+    s_error = EPS * (r1 + r2) ** 2 / s
+    c_beta, dc_beta, beta_error = law_of_cosines_error(r1, s, r2, s_error)
+    # Eqs 2, 6-9 take beta = arccos(c) with c -> +-1 at theta2 = 0 and 180 deg: where c is
+    # within twice its own error of +-1 the printed form is undefined in double precision
+    # (arccos of a number that may round past 1, NaN), so those angles are left out.
+    keep = 1 - np.abs(c_beta) > 2 * dc_beta
+    assume(keep.any())
+    theta2 = theta2[keep]
+    p, sm = paper_form(*r, theta2), smooth_form(*r, theta2)
+    # theta3 = psi -+ beta and theta4 = pi - lambda -+ beta: the three arccos errors add. The
+    # ill-conditioned one is beta's, 1/sin(beta) ~ s / (r2 |sin theta2|) near the branch
+    # points; x 4 covers the operations the first-order estimate does not count.
+    tol = 4 * (beta_error[keep] + law_of_cosines_error(r3, s[keep], r4, s_error[keep])[2]
+               + law_of_cosines_error(r4, s[keep], r3, s_error[keep])[2])
+    assert np.all(np.abs(wrap(p["theta3"] - sm["theta3"])) <= tol)
+    assert np.all(np.abs(wrap(p["theta4"] - sm["theta4"])) <= tol)
+    np.testing.assert_allclose(p["gamma"], sm["gamma"], rtol=0, atol=1e-12)
+
+
+def test_paper_form_tolerance_case_found_by_hypothesis():
+    """The case a fresh clone once failed on with a fixed 1e-9: r2 = 7.3 mm at theta2 = 1e-5
+    rad, where 1/sin(beta) is about 4e6. The derived tolerance admits its 1.1e-9 rad, and is
+    still far below the 1e-9 anywhere away from the branch points (here at 1 rad)."""
+    r = (0.29976312256987003, 0.007311601174053973, 0.2659951460509495, 0.18)
+    for theta2, tol_below in ((1e-5, 1e-7), (1.0, 1e-13)):
+        t = np.array([theta2])
+        s = np.sqrt(r[0]**2 + r[1]**2 - 2 * r[0] * r[1] * np.cos(t))
+        tol = 4 * law_of_cosines_error(r[0], s, r[1], EPS * (r[0] + r[1]) ** 2 / s)[2][0]
+        err = abs(wrap(paper_form(*r, t)["theta4"] - smooth_form(*r, t)["theta4"]))[0]
+        assert err <= tol < tol_below
 
 
 @FAST
