@@ -5,10 +5,13 @@ environment variable is set, as on CI, else ``dev``):
 
 * ``ci``: ``derandomize=True`` and no example database, so every machine draws the same
   examples and a green CI means the same thing on every clone;
-* ``dev``: random draws (hypothesis' defaults), so local runs keep exploring; a failure
-  prints its seed (``--hypothesis-seed=N`` reruns it) and a ``@reproduce_failure`` blob.
+* ``dev``: random draws, so local runs keep exploring. Each run draws one seed (unless
+  ``--hypothesis-seed`` is given) and prints it at the end, ``hypothesis: profile 'dev',
+  seed N``; ``--hypothesis-seed=N`` repeats that run's draws. A failure also prints a
+  ``@reproduce_failure`` blob.
 """
 import os
+import random
 
 import pytest
 from hypothesis import settings
@@ -27,6 +30,25 @@ def hypothesis_profile_name() -> str:
 # Loaded here, before any test module builds its own settings(...) objects, which inherit
 # the profile's derandomize/database values.
 settings.load_profile(hypothesis_profile_name())
+
+
+def _seed_text(config) -> str:
+    if settings.default.derandomize:
+        return "derandomized (examples fixed by each test's name)"
+    return f"seed {config.getoption('--hypothesis-seed')} (rerun: --hypothesis-seed=" \
+           f"{config.getoption('--hypothesis-seed')})"
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_configure(config):
+    # Before hypothesis' own pytest_configure reads the option: a seed for every random
+    # run, so that the run can be repeated from the line printed at its end.
+    if not settings.default.derandomize and config.getoption("--hypothesis-seed") is None:
+        config.option.hypothesis_seed = str(random.SystemRandom().randrange(2**32))
+
+
+def pytest_terminal_summary(terminalreporter, exitstatus, config):
+    terminalreporter.write_line(f"hypothesis: profile {hypothesis_profile_name()!r}, {_seed_text(config)}")
 
 
 def pytest_report_header(config):
