@@ -17,6 +17,19 @@ Built as plan -> run -> records -> report:
 Every file is written atomically, so an interrupted run leaves whole files, and a rerun
 overwrites the same names.
 
+**Resume.** A rerun into the same output directory reuses a section instead of running it
+again when its record (:func:`reusable`) says status ``ok``, carries the same
+configuration key (:func:`config_key`: the whole :class:`ReproduceConfig` but ``out_dir``
+and ``compile_pdf``, which change where the files go and whether the PDF is made, not what
+a section writes) and the same code version (:func:`studies.provenance.code_version`, a
+digest of every source file of the three packages), and every output it lists still has
+the sha256 recorded when it was written. Anything else (no record, a record that does not
+parse, a failed section, other settings, other code, a missing or changed output) runs
+the section again. The report, ``summary.json`` and the PDF are always made anew from the
+records. ``--fresh`` (``resume=False``) runs every section. A run killed at any point
+(SIGKILL included) leaves only whole files and the temporary files of the writes it
+interrupted, which the next run deletes first.
+
 Adding a section (the NLP, the DE comparison, later studies): append to :data:`SECTIONS`
 a ``Section(name, title, "module:function")`` (imported lazily, so a broken module fails
 only its own section), or call :func:`register_section` from code. Hooks still to be
@@ -37,11 +50,10 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import hashlib
 import importlib
-import importlib.metadata
 import json
 import math
-import platform
 import sys
 import time
 import traceback
@@ -59,8 +71,9 @@ from formulation.singularity import eigenvalues
 from formulation.stress import LINKS
 
 from . import figures, latex, paper_values, reproduction
-from .atomic import write_text
+from .atomic import remove_partial_files, write_text
 from .config import ReproduceConfig, load_config, to_dict
+from .provenance import code_version, file_digest, versions
 from .report import CompileStatus, compile_report, jsonable, write_report, write_summary
 
 TABLES_DIR = "tables"
@@ -98,6 +111,14 @@ HOOKS = {
 }
 
 
+def claim_name(shared: dict, kind: str, name: str) -> None:
+    """Reserve a table or figure name for the run; a second section using it is an error."""
+    names = shared.setdefault(("names", kind), set())
+    if name in names:
+        raise ValueError(f"{kind} name {name!r} is already used by another section")
+    names.add(name)
+
+
 @dataclass
 class SectionContext:
     """What a section function gets: the configuration, the output directory and the means
@@ -123,10 +144,7 @@ class SectionContext:
         return self.shared[key]
 
     def _claim(self, kind: str, name: str) -> None:
-        names = self.shared.setdefault(("names", kind), set())
-        if name in names:
-            raise ValueError(f"{kind} name {name!r} is already used by another section")
-        names.add(name)
+        claim_name(self.shared, kind, name)
 
     # -- outputs
     def paragraph(self, text: str) -> None:
@@ -533,14 +551,60 @@ def plan(only: Sequence[str] | None = None) -> list[Section]:
     return sections
 
 
-def versions() -> dict:
-    out = {"python": platform.python_version()}
-    for dist in ("ankle-rehab-design", "numpy", "scipy", "matplotlib", "casadi", "tabulate"):
-        try:
-            out[dist] = importlib.metadata.version(dist)
-        except importlib.metadata.PackageNotFoundError:
-            out[dist] = None
-    return out
+#: Settings that change where the outputs go and whether the PDF is compiled, not what a
+#: section writes: a change of these alone keeps the finished sections.
+NOT_IN_CONFIG_KEY = ("out_dir", "compile_pdf")
+
+
+def config_key(config: ReproduceConfig) -> str:
+    """sha256 (16 hex digits) of the settings a section's outputs depend on."""
+    d = {k: v for k, v in to_dict(config).items() if k not in NOT_IN_CONFIG_KEY}
+    return hashlib.sha256(json.dumps(jsonable(d), sort_keys=True).encode()).hexdigest()[:16]
+
+
+def record_path(out_dir: Path, name: str) -> Path:
+    return out_dir / RECORDS_DIR / f"{name}.json"
+
+
+def output_paths(record: dict) -> list[str]:
+    """Every file a section's record lists, relative to the output directory."""
+    return [*(t["path"] for t in record["tables"]), *(p for f in record["figures"] for p in f["paths"]),
+            *(f["path"] for f in record["files"])]
+
+
+def load_record(path: Path) -> dict | None:
+    """A section record, or None when it is missing or does not parse."""
+    try:
+        record = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    return record if isinstance(record, dict) else None
+
+
+def reusable(record: dict | None, key: str, code: str, out_dir: Path) -> str | None:
+    """Why ``record`` cannot be reused for a run with configuration key ``key`` and code
+    version ``code``, or None when it can (see the module docstring)."""
+    if record is None:
+        return "no record"
+    if record.get("status") != "ok":
+        return f"status {record.get('status')!r}"
+    resume = record.get("resume") or {}
+    if resume.get("config_key") != key:
+        return "other settings"
+    if resume.get("code_version") != code:
+        return "other code"
+    digests = resume.get("outputs")
+    try:
+        listed = output_paths(record)
+    except (KeyError, TypeError):
+        return "record without its outputs"
+    if not isinstance(digests, dict) or sorted(digests) != sorted(listed):
+        return "outputs not recorded"
+    for rel, digest in digests.items():
+        path = out_dir / rel
+        if not path.is_file() or file_digest(path) != digest:
+            return f"{rel} missing or changed"
+    return None
 
 
 def run_section(section: Section, config: ReproduceConfig, out_dir: Path, shared: dict) -> dict:
@@ -561,7 +625,11 @@ def run_section(section: Section, config: ReproduceConfig, out_dir: Path, shared
         "tables": ctx.tables, "figures": ctx.figures, "files": ctx.files,
         "config": to_dict(config), "versions": shared.setdefault("versions", versions()),
     }
-    write_text(out_dir / RECORDS_DIR / f"{section.name}.json",
+    # Written last, after every output is whole on disk: a record with these digests
+    # proves its section finished (what a rerun needs to reuse it).
+    record["resume"] = {"config_key": config_key(config), "code_version": code_version(),
+                        "outputs": {rel: file_digest(out_dir / rel) for rel in output_paths(record)}}
+    write_text(record_path(out_dir, section.name),
                json.dumps(jsonable(record), indent=2, allow_nan=False) + "\n")
     return record
 
@@ -625,21 +693,38 @@ def _scorecard_record(records, out_dir: Path, pending) -> dict:
             "figures": [], "files": []}
 
 
+def _claim_outputs(record: dict, shared: dict) -> None:
+    """A reused section keeps its table and figure names, as if it had run."""
+    for kind, key in (("table", "tables"), ("figure", "figures")):
+        for item in record[key]:
+            claim_name(shared, kind, item["name"])
+
+
 def reproduce(config: ReproduceConfig, *, only: Sequence[str] | None = None,
-              progress: bool = True) -> dict:
-    """The whole job; returns the summary (also written to ``summary.json``)."""
+              progress: bool = True, resume: bool = True) -> dict:
+    """The whole job; returns the summary (also written to ``summary.json``). With
+    ``resume``, finished sections of an earlier run into the same directory are reused
+    (module docstring); ``summary["sections"][name]["reused"]`` says which."""
     out_dir = Path(config.out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
+    remove_partial_files(out_dir)
     sections = plan(only)
     registered = {s.name for s in SECTIONS}
     pending = [name for name in HOOKS if name not in registered]
     shared: dict = {}
     start = time.perf_counter()
-    records = []
+    records, reused = [], set()
+    key, code = config_key(config), code_version()
     bar = tqdm(sections, desc="reproduce", unit="section", disable=not progress, file=sys.stderr)
     for section in bar:
         bar.set_postfix_str(section.name)
-        records.append(run_section(section, config, out_dir, shared))
+        previous = load_record(record_path(out_dir, section.name)) if resume else None
+        if resume and reusable(previous, key, code, out_dir) is None:
+            _claim_outputs(previous, shared)
+            records.append(previous)
+            reused.add(section.name)
+        else:
+            records.append(run_section(section, config, out_dir, shared))
     bar.close()
     opening = _scorecard_record(records, out_dir, pending)
     design = config.design
@@ -658,6 +743,8 @@ def reproduce(config: ReproduceConfig, *, only: Sequence[str] | None = None,
     else:
         status = CompileStatus("skipped", "PDF not requested (compile_pdf = false or --no-pdf)")
     summary = aggregate(records, config, time.perf_counter() - start, pending)
+    for name, sec in summary["sections"].items():
+        sec["reused"] = name in reused
     summary["files"] = [*(t["path"] for t in opening["tables"]), *summary["files"], "report.tex",
                         *([status.pdf] if status.pdf else []), "summary.json",
                         *(f"{RECORDS_DIR}/{r['section']}.json" for r in records)]
@@ -693,6 +780,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="write report.tex but do not run pdflatex (default: compile when "
                         "pdflatex is on PATH)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    parser.add_argument("--fresh", action="store_true",
+                        help="run every section again (default: reuse the sections an earlier run "
+                        "into the same --out finished with the same settings and code)")
 
 
 def config_from_args(args) -> ReproduceConfig:
@@ -711,13 +801,15 @@ def config_from_args(args) -> ReproduceConfig:
 
 def run(args) -> int:
     config = config_from_args(args)
-    summary = reproduce(config, only=args.only, progress=not args.no_progress)
+    summary = reproduce(config, only=args.only, progress=not args.no_progress, resume=not args.fresh)
     out = Path(config.out_dir)
     card = summary["scorecard"][-1] if summary["scorecard"] else None
     n = len(summary["sections"])
-    print(f"reproduce: {n} section{'' if n == 1 else 's'} in {summary['wall_time_s']:.1f} s -> {out}/")
+    reused = sum(sec["reused"] for sec in summary["sections"].values())
+    print(f"reproduce: {n} section{'' if n == 1 else 's'} ({reused} reused from an earlier run) in "
+          f"{summary['wall_time_s']:.1f} s -> {out}/")
     for name, sec in summary["sections"].items():
-        line = f"  {name:<12} {sec['status']:<7} {sec['wall_time_s']:6.2f} s"
+        line = f"  {name:<14} {sec['status']:<7} {sec['wall_time_s']:6.2f} s" + (" (reused)" if sec["reused"] else "")
         print(line + (f"  {sec['error']}" if sec["error"] else ""))
     if card:
         print(f"  paper's numbers reproduced: {card['reproduced']} of {card['rows']} "

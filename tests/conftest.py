@@ -62,6 +62,20 @@ def pytest_report_header(config):
             f"casadi {casadi.__version__}, numpy {numpy.__version__}, scipy {scipy.__version__}"]
 
 
+@pytest.fixture(scope="session")
+def quick_run(tmp_path_factory):
+    """One `ankle-design reproduce --quick` run for the session: (out dir, exit code, summary).
+    Tests that change its files work on a copy."""
+    import json
+
+    from studies import cli
+
+    out = tmp_path_factory.mktemp("reproduce") / "results"
+    code = cli.main(["reproduce", "--quick", "--out", str(out), "--no-progress"])
+    summary = json.loads((out / "summary.json").read_text())
+    return out, code, summary
+
+
 @pytest.fixture
 def assert_cli_error():
     """Check a CLI run refused its input the way users are promised: exit code 2, nothing on

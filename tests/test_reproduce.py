@@ -24,14 +24,6 @@ EXPECTED_TABLES = {"scorecard", "kinematics", "statics_singularity", "table1", "
 EXPECTED_FIGURES = {"rocker_angle", "transmission_angle", "mechanism_poses", "input_torque", "eigenvalues"}
 
 
-@pytest.fixture(scope="module")
-def quick_run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("reproduce") / "results"
-    code = cli.main(["reproduce", "--quick", "--out", str(out), "--no-progress"])
-    summary = json.loads((out / "summary.json").read_text())
-    return out, code, summary
-
-
 def test_quick_run_succeeds(quick_run):
     out, code, summary = quick_run
     assert code == 0, summary["sections"]

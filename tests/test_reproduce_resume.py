@@ -1,0 +1,202 @@
+"""`ankle-design reproduce` survives being killed: a real subprocess killed with SIGKILL
+part-way leaves only whole files, and a rerun into the same --out completes, reusing the
+sections that had finished (same settings, same code, outputs unchanged) and only those."""
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from studies import cli, reproduce
+from studies.atomic import PARTIAL_MARK, remove_partial_files, write_text
+from studies.config import ReproduceConfig
+from studies.provenance import code_version, file_digest
+
+QUICK = ["reproduce", "--quick", "--no-progress", "--no-pdf"]
+#: Sections whose tables carry no wall times, so two runs write the same bytes.
+DETERMINISTIC_TABLES = ("kinematics", "statics_singularity", "table1", "table2", "prototype",
+                        "section_sizing")
+
+
+def partial_files(root: Path) -> list[Path]:
+    return [p for p in root.rglob(f"*{PARTIAL_MARK}*") if p.is_file()]
+
+
+def whole(path: Path) -> bool:
+    """Whether a file under its final name is complete, by its format's own end marker."""
+    data = path.read_bytes()
+    if path.suffix == ".json":
+        json.loads(data)
+        return True
+    if path.suffix == ".png":
+        return data.startswith(b"\x89PNG") and data.endswith(b"IEND\xaeB`\x82")
+    if path.suffix == ".pdf":
+        return data.startswith(b"%PDF") and data.rstrip().endswith(b"%%EOF")
+    if path.suffix == ".gif":
+        return data[:6] in (b"GIF89a", b"GIF87a") and data.endswith(b";")
+    if path.suffix in (".tex", ".csv"):
+        return data.endswith(b"\n")
+    return True
+
+
+def records(out: Path) -> dict:
+    found = {}
+    for path in (out / reproduce.RECORDS_DIR).glob("*.json"):
+        found[path.stem] = path.read_bytes()
+    return found
+
+
+def test_sigkill_part_way_then_rerun_completes_and_reuses_the_finished_sections(tmp_path, quick_run):
+    out = tmp_path / "results"
+    cmd = [sys.executable, "-m", "studies.cli", *QUICK, "--out", str(out)]
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    proc = subprocess.Popen(cmd, cwd=tmp_path, env=env, stdin=subprocess.DEVNULL,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    inner = out / "data" / "nlp_vs_de" / "records"
+    before_last = [s.name for s in reproduce.SECTIONS][:-1]
+    deadline = time.monotonic() + 240
+    try:
+        # kill inside the last section (the NLP-versus-DE study), once it has finished a
+        # case of its own: every earlier section is done, the last one is half done
+        while time.monotonic() < deadline and proc.poll() is None:
+            done = set(records(out))
+            if set(before_last) <= done and inner.is_dir() and any(inner.glob("*.json")):
+                break
+            time.sleep(0.05)
+        assert proc.poll() is None, "the run ended before it could be killed"
+        proc.send_signal(signal.SIGKILL)
+        assert proc.wait(timeout=30) == -signal.SIGKILL
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    killed = records(out)
+    assert set(before_last) <= set(killed) and reproduce.SECTIONS[-1].name not in killed
+    assert not (out / "summary.json").exists()
+    for path in out.rglob("*"):
+        if path.is_file() and PARTIAL_MARK not in path.name:
+            assert whole(path), f"{path} is half-written"
+
+    rerun = subprocess.run(cmd, cwd=tmp_path, env=env, stdin=subprocess.DEVNULL, capture_output=True,
+                           text=True, timeout=240)
+    assert rerun.returncode == 0, rerun.stderr
+    assert "Traceback" not in rerun.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "ok"
+    assert {n for n, s in summary["sections"].items() if s["reused"]} == set(before_last)
+    for name in before_last:  # reused as they were, not rewritten
+        assert records(out)[name] == killed[name]
+        assert f"{name:<14} ok" in rerun.stdout and "(reused)" in rerun.stdout
+    last = summary["headline"][reproduce.SECTIONS[-1].name]
+    assert last["cases_reused"] >= 1  # its own finished cases were kept too
+    assert not partial_files(out)
+    for rel in summary["files"]:
+        assert (out / rel).is_file() and whole(out / rel), rel
+    # the same numbers as an uninterrupted run
+    clean, _, _ = quick_run
+    for name in DETERMINISTIC_TABLES:
+        assert (out / "tables" / f"{name}.tex").read_text() == (clean / "tables" / f"{name}.tex").read_text()
+    for name in before_last:
+        assert summary["headline"][name] == json.loads(records(clean)[name])["summary"]
+
+
+# --- how a rerun decides ------------------------------------------------------------------------
+
+@pytest.fixture
+def finished(tmp_path, quick_run):
+    """A copy of the session's quick run, its config and the prototype section's record."""
+    clean, _, _ = quick_run
+    out = tmp_path / "results"
+    shutil.copytree(clean, out)
+    config = ReproduceConfig(out_dir=str(out), quick=True)
+    record = reproduce.load_record(reproduce.record_path(out, "prototype"))
+    return out, config, record
+
+
+def test_a_finished_section_with_the_same_settings_and_code_is_reusable(finished):
+    out, config, record = finished
+    assert reproduce.reusable(record, reproduce.config_key(config), code_version(), out) is None
+    assert record["resume"]["outputs"]["tables/table2.tex"] == file_digest(out / "tables" / "table2.tex")
+
+
+def test_where_the_output_goes_and_the_pdf_do_not_change_the_key(finished):
+    out, config, _ = finished
+    import dataclasses
+
+    key = reproduce.config_key(config)
+    assert reproduce.config_key(dataclasses.replace(config, out_dir="elsewhere", compile_pdf=False)) == key
+    assert reproduce.config_key(dataclasses.replace(config, quick=False)) != key
+    assert reproduce.config_key(dataclasses.replace(config, quick_points=73)) != key
+
+
+@pytest.mark.parametrize("change, reason", [
+    ("settings", "other settings"),
+    ("code", "other code"),
+    ("failed", "status 'failed'"),
+    ("output edited", "tables/table2.tex missing or changed"),
+    ("output deleted", "tables/table2.tex missing or changed"),
+    ("digests missing", "outputs not recorded"),
+    ("no record", "no record"),
+])
+def test_anything_else_runs_the_section_again(finished, change, reason):
+    out, config, record = finished
+    key, code = reproduce.config_key(config), code_version()
+    if change == "settings":
+        key = "0" * 16
+    elif change == "code":
+        code = "0" * 16
+    elif change == "failed":
+        record["status"] = "failed"
+    elif change == "output edited":
+        (out / "tables" / "table2.tex").write_text("edited by hand\n")
+    elif change == "output deleted":
+        (out / "tables" / "table2.tex").unlink()
+    elif change == "digests missing":
+        del record["resume"]["outputs"]
+    elif change == "no record":
+        record = None
+    assert reproduce.reusable(record, key, code, out) == reason
+
+
+def test_a_corrupt_record_is_no_record(finished):
+    out, _, _ = finished
+    path = reproduce.record_path(out, "prototype")
+    path.write_text(path.read_text()[:100])  # what a non-atomic writer killed part-way leaves
+    assert reproduce.load_record(path) is None
+
+
+def test_rerun_reuses_then_reruns_an_edited_section_and_fresh_runs_all(finished, capsys):
+    out, _, record = finished
+    argv = [*QUICK, "--out", str(out), "--only", "prototype", "kinematics"]
+    assert cli.main(argv) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["sections"]["prototype"]["reused"] and summary["sections"]["kinematics"]["reused"]
+    table = out / "tables" / "table2.tex"
+    clean = table.read_text()
+    table.write_text("edited by hand\n")
+    assert cli.main(argv) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert not summary["sections"]["prototype"]["reused"] and summary["sections"]["kinematics"]["reused"]
+    assert table.read_text() == clean  # made again, the same
+    assert cli.main([*argv, "--fresh"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert not any(s["reused"] for s in summary["sections"].values())
+    capsys.readouterr()
+
+
+def test_the_temporary_files_of_interrupted_writes_are_removed_first(tmp_path):
+    # what a writer killed inside atomic_path leaves: its temporary file, never the target
+    stray = tmp_path / "tables" / f".table2.tex{PARTIAL_MARK}abc123.tex"
+    stray.parent.mkdir()
+    stray.write_text("half")
+    keep = tmp_path / "tables" / ".hidden-by-the-user"
+    keep.write_text("mine")
+    write_text(tmp_path / "tables" / "table2.tex", "whole\n")
+    assert remove_partial_files(tmp_path) == [stray]
+    assert not stray.exists() and keep.exists() and (tmp_path / "tables" / "table2.tex").exists()
