@@ -76,7 +76,8 @@ def render_report(records: Sequence[Mapping], *, title: str, preface: Sequence[s
     """``report.tex`` for the section ``records`` (dicts, in order).
 
     Each record has ``title``, ``status`` ("ok" or "failed"), optional ``error``, ``text``
-    (paragraphs), ``tables`` ([{"path", ...}]), ``figures`` ([{"include", "caption",
+    (paragraphs), optional ``items`` (findings, typeset as a bulleted list after the
+    paragraphs), ``tables`` ([{"path", ...}]), ``figures`` ([{"include", "caption",
     "label", "width"?}]) and ``files`` ([{"path", "caption"}], outputs not typeset, such as
     the GIF). ``preface`` and ``closing`` are plain-text paragraphs (escaped here).
     """
@@ -97,6 +98,11 @@ def render_report(records: Sequence[Mapping], *, title: str, preface: Sequence[s
         if rec.get("status") != "ok":
             lines.append(f"\\textbf{{This section failed:}} {escape(rec.get('error') or 'unknown error')}\n")
         lines.extend(f"{escape(p)}\n" for p in rec.get("text", ()))
+        items = rec.get("items", ())
+        if items:
+            lines.append("\\begin{itemize}")
+            lines.extend(f"\\item {escape(item)}" for item in items)
+            lines.append("\\end{itemize}")
         for table in rec.get("tables", ()):
             lines.append(f"\\input{{{_tex_path(table['path'])}}}")
         for fig in rec.get("figures", ()):

@@ -134,6 +134,7 @@ class SectionContext:
     figures: list = field(default_factory=list)
     files: list = field(default_factory=list)
     text: list = field(default_factory=list)
+    items: list = field(default_factory=list)
 
     # -- shared computations
     def analysis(self) -> CycleAnalysis:
@@ -150,6 +151,10 @@ class SectionContext:
     def paragraph(self, text: str) -> None:
         """A plain-text paragraph at the top of the section in the report."""
         self.text.append(text)
+
+    def bullets(self, items: Sequence[str]) -> None:
+        """Plain-text findings, typeset as a bulleted list after the paragraphs."""
+        self.items.extend(items)
 
     def table(self, name: str, rows, columns, caption: str, float_formats=None, notes=(),
               column_widths=None) -> Path:
@@ -621,7 +626,7 @@ def run_section(section: Section, config: ReproduceConfig, out_dir: Path, shared
     record = {
         "section": section.name, "title": section.title, "status": status, "error": error,
         "traceback": trace, "wall_time_s": time.perf_counter() - start,
-        "summary": ctx.summary, "paper_vs_ours": ctx.comparisons, "text": ctx.text,
+        "summary": ctx.summary, "paper_vs_ours": ctx.comparisons, "text": ctx.text, "items": ctx.items,
         "tables": ctx.tables, "figures": ctx.figures, "files": ctx.files,
         "config": to_dict(config), "versions": shared.setdefault("versions", versions()),
     }

@@ -1,0 +1,255 @@
+"""One engine for every study: records, resume, progress and the executor.
+
+A study is a module (``studies.compare``, ``studies.robustness``) that owns only what is
+its own:
+
+* a frozen config dataclass;
+* ``plan(config) -> list[case]``: hashable, picklable cases, each with a ``name`` usable
+  as a file name and unique within the plan;
+* ``settings_key(config) -> str``: a digest of everything a case's result depends on
+  besides the case itself (not the settings that only pick cases or say where they run);
+* ``solve_case(case, config, cache) -> dict``: the case's JSON-ready result. ``cache`` is a
+  dict that lives as long as the process (one per worker), where a study keeps what is
+  expensive to make, a built CasADi ``nlpsol``, keyed by its structure: it is made once per
+  worker process and reused for all the cases that process runs, and never pickled;
+* ``aggregate(records, config)`` and ``write_outputs(records, config, out_dir)``, pure
+  over the records.
+
+The engine owns the rest. :func:`run` writes one JSON record per case,
+``<out>/records/<case name>.json``, atomically (:mod:`studies.atomic`), as each case
+finishes: the case, the study's config, the result, ``status`` (``ok`` or ``error``, with
+the exception and its traceback when ``solve_case`` raised), the wall time, the package
+versions and the code version (:mod:`studies.provenance`). A rerun skips a case whose
+record is ``ok`` with the same settings key and code version; a missing, corrupt or
+partial record, an ``error`` record, or one made with other settings or code is run again
+and never counted. Records are written by the process that called :func:`run` (workers
+return them), so a cluster's workers need no shared file system.
+
+Executors (:class:`Executor`): ``serial`` (in this process), a local process pool
+(``jobs`` > 1, spawned processes), or Dask distributed (``scheduler="tcp://host:8786"``,
+the ``cluster`` extra), all through ``concurrent.futures``. A case's record does not depend
+on which ran it, wall times aside.
+"""
+from __future__ import annotations
+
+import concurrent.futures
+import dataclasses
+import importlib
+import json
+import multiprocessing
+import os
+import sys
+import time
+import traceback
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from tqdm import tqdm
+
+from .atomic import remove_partial_files, write_text
+from .provenance import code_version, versions
+from .report import jsonable
+
+RECORDS_DIR = "records"
+#: Record fields that differ between two runs of the same case (top level and in the
+#: result): not part of what the case found.
+VOLATILE_FIELDS = ("wall_time_s", "versions", "worker")
+
+_CACHES: dict[str, dict] = {}  # per process: study module -> its cache
+
+
+class ExecutorError(ValueError):
+    """The executor asked for cannot be had (Dask not installed, scheduler unreachable)."""
+
+
+@dataclass(frozen=True)
+class Executor:
+    """Where cases run: ``jobs`` local processes (1: this process) or a Dask scheduler."""
+
+    jobs: int = 1
+    scheduler: str | None = None
+    connect_timeout_s: float = 10.0
+
+    def __post_init__(self):
+        if isinstance(self.jobs, bool) or not isinstance(self.jobs, int) or not 1 <= self.jobs <= 256:
+            raise ValueError(f"--jobs = {self.jobs!r}: expected a whole number of processes in 1..256")
+        if self.scheduler is not None and (not isinstance(self.scheduler, str) or not self.scheduler.strip()):
+            raise ValueError(f"--scheduler = {self.scheduler!r}: expected an address such as tcp://host:8786")
+
+    @property
+    def kind(self) -> str:
+        return "dask" if self.scheduler else "processes" if self.jobs > 1 else "serial"
+
+    def describe(self) -> str:
+        return {"dask": f"Dask scheduler {self.scheduler}", "processes": f"{self.jobs} local processes",
+                "serial": "this process"}[self.kind]
+
+
+def default_jobs() -> int:
+    """The number of cores this process may use."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def connect(scheduler: str, timeout_s: float = 10.0):
+    """A ``distributed.Client`` for ``scheduler``, or ExecutorError in one line."""
+    try:
+        from distributed import Client
+    except ImportError:
+        raise ExecutorError(f"--scheduler = {scheduler!r}: Dask distributed is not installed "
+                            "(pip install 'ankle-rehab-design[cluster]')") from None
+    try:
+        return Client(scheduler, timeout=timeout_s, set_as_default=False)
+    except (OSError, TimeoutError, ValueError) as exc:
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise ExecutorError(f"--scheduler = {scheduler!r}: cannot reach the Dask scheduler "
+                            f"within {timeout_s:g} s ({reason})") from None
+
+
+# --- one case ------------------------------------------------------------------------------------
+
+def execute_case(study: str, case, config) -> dict:
+    """Solve one case in this process; returns its record without the run-level fields.
+    An exception becomes an ``error`` record with its traceback, never a crash."""
+    module = importlib.import_module(study)
+    cache = _CACHES.setdefault(study, {})
+    t0 = time.perf_counter()
+    try:
+        body = {"status": "ok", "error": None, "traceback": None,
+                "result": module.solve_case(case, config, cache)}
+    except Exception as exc:  # a crashed case is data for the report, not the end of the study
+        body = {"status": "error", "error": f"{type(exc).__name__}: {exc}",
+                "traceback": traceback.format_exc(), "result": None}
+    return {"case": dataclasses.asdict(case), "name": case.name, **body,
+            "wall_time_s": time.perf_counter() - t0, "worker": os.getpid()}
+
+
+# --- records -------------------------------------------------------------------------------------
+
+def record_path(out_dir: Path, case) -> Path:
+    return Path(out_dir) / RECORDS_DIR / f"{case.name}.json"
+
+
+def load_record(path: Path) -> dict | None:
+    """A record, or None when it is missing, cut off or not a record."""
+    try:
+        record = json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    return record if isinstance(record, dict) else None
+
+
+def is_finished(record: dict | None, case, settings: str, code: str) -> bool:
+    """Whether ``record`` is this case's, finished, with these settings and this code."""
+    return (bool(record) and record.get("status") == "ok" and record.get("name") == case.name
+            and record.get("settings_key") == settings and record.get("code_version") == code)
+
+
+def comparable(record: dict) -> dict:
+    """The record without the fields that differ between runs of the same case: its wall
+    times (the record's and the result's), the versions and the worker's process id."""
+    out = {k: v for k, v in record.items() if k not in VOLATILE_FIELDS}
+    if isinstance(out.get("result"), dict):
+        out["result"] = {k: v for k, v in out["result"].items() if k not in VOLATILE_FIELDS}
+    return out
+
+
+def _complete(partial: dict, study: str, config, settings: str, code: str) -> dict:
+    return {"study": study, **partial, "settings_key": settings, "code_version": code,
+            "config": dataclasses.asdict(config), "versions": versions()}
+
+
+def _write(out_dir: Path, case, record: dict) -> dict:
+    """Write the record; returns it as a rerun will read it back (JSON types: lists, None
+    for a non-finite number), so fresh and reused records compare equal."""
+    text = json.dumps(jsonable(record), indent=1, allow_nan=False)
+    write_text(record_path(out_dir, case), text + "\n")
+    return json.loads(text)
+
+
+# --- the run -------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Outcome:
+    """What :func:`run` did: every planned case's record in plan order, and the counts."""
+
+    records: list
+    ran: int
+    reused: int
+    wall_time_s: float
+
+
+def _pool(executor: Executor, n_cases: int):
+    if executor.kind == "dask":
+        client = connect(executor.scheduler, executor.connect_timeout_s)
+        return client, client.get_executor(pure=False)
+    workers = min(executor.jobs, n_cases)
+    return None, concurrent.futures.ProcessPoolExecutor(
+        max_workers=workers, mp_context=multiprocessing.get_context("spawn"))
+
+
+def run(study: str, config, out_dir, executor: Executor | None = None, progress: bool = False,
+        on_record: Callable[[dict], None] | None = None) -> Outcome:
+    """Run every case of ``study``'s plan that has no finished record in ``out_dir``.
+
+    ``study`` is the module's import name. Records are written here, as cases finish, so
+    an interrupted run keeps every finished case. ``progress`` shows a tqdm bar on stderr
+    (only on a terminal). ``on_record`` is called with each new record.
+    """
+    executor = executor or Executor()
+    module = importlib.import_module(study)
+    out_dir = Path(out_dir)
+    (out_dir / RECORDS_DIR).mkdir(parents=True, exist_ok=True)
+    remove_partial_files(out_dir / RECORDS_DIR)
+    cases = module.plan(config)
+    names = [c.name for c in cases]
+    if len(set(names)) != len(names):
+        raise ValueError(f"{study}.plan: case names repeat")
+    settings, code = module.settings_key(config), code_version()
+    t0 = time.perf_counter()
+    records, todo = {}, []
+    for case in cases:
+        previous = load_record(record_path(out_dir, case))
+        if is_finished(previous, case, settings, code):
+            records[case.name] = previous
+        else:
+            todo.append(case)
+    reused = len(records)
+    bar = tqdm(total=len(cases), initial=reused, desc=study.rsplit(".", 1)[-1], unit="case",
+               disable=True if not progress else None, file=sys.stderr, dynamic_ncols=True)
+
+    def finish(case, partial):
+        record = _write(out_dir, case, _complete(partial, study, config, settings, code))
+        records[case.name] = record
+        bar.update(1)
+        if on_record is not None:
+            on_record(record)
+
+    try:
+        if executor.kind == "serial" or len(todo) <= 1 and executor.kind != "dask":
+            for case in todo:
+                finish(case, execute_case(study, case, config))
+        elif todo:
+            client, pool = _pool(executor, len(todo))
+            try:
+                futures = {pool.submit(execute_case, study, case, config): case for case in todo}
+                for future in concurrent.futures.as_completed(futures):
+                    finish(futures[future], future.result())
+            finally:
+                if client is None:
+                    pool.shutdown(wait=True, cancel_futures=True)
+                else:  # closing the client cancels what is still queued on the cluster
+                    pool.shutdown(wait=False)
+                    client.close()
+    finally:
+        bar.close()
+    return Outcome(records=[records[c.name] for c in cases if c.name in records], ran=len(todo),
+                   reused=reused, wall_time_s=time.perf_counter() - t0)
+
+
+def errors(records: Sequence[dict]) -> list[str]:
+    """Names of the cases whose ``solve_case`` raised."""
+    return [r["name"] for r in records if r.get("status") != "ok"]

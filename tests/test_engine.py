@@ -1,0 +1,132 @@
+"""The study engine on a real study (robustness, tiny): records, resume, corrupt and stale
+records, errors with their tracebacks, and the same records from every executor: this
+process, a local process pool and a real distributed.LocalCluster with 2 worker processes."""
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from studies import engine, robustness
+from studies.robustness import RobustnessConfig, Variant
+
+STUDY = "studies.robustness"
+TINY = RobustnessConfig(objectives=("compact", "transmission"), solvers=("ipopt", "ipopt-exchange", "de"),
+                        starts=3, de_starts=1, de_maxiter=150, de_popsize=6, de_tol=1e-4,
+                        variants=(Variant(points=36),), jobs=1)
+
+
+@pytest.fixture(scope="module")
+def serial(tmp_path_factory):
+    out = tmp_path_factory.mktemp("serial")
+    return out, engine.run(STUDY, TINY, out)
+
+
+def comparable(outcome):
+    return {r["name"]: engine.comparable(r) for r in outcome.records}
+
+
+def test_every_case_is_one_record_with_its_provenance(serial):
+    out, outcome = serial
+    names = [c.name for c in robustness.plan(TINY)]
+    assert len(names) == 2 * (3 + 3 + 1) and outcome.ran == len(names) and outcome.reused == 0
+    assert sorted(p.stem for p in (out / "records").glob("*.json")) == sorted(names)
+    rec = json.loads((out / "records" / f"{names[0]}.json").read_text())
+    assert rec["status"] == "ok" and rec["error"] is None and rec["traceback"] is None
+    assert rec["case"]["x0_mm"] == list(robustness.plan(TINY)[0].x0_mm)
+    assert rec["settings_key"] == robustness.settings_key(TINY)
+    assert rec["code_version"] == engine.code_version() and rec["versions"]["casadi"]
+    assert rec["config"]["starts"] == 3 and rec["wall_time_s"] > 0
+    assert rec["result"]["success"] is True  # compact from a crank-rocker start at N = 36
+
+
+def test_a_rerun_reuses_every_finished_case_and_rewrites_none(serial):
+    out, first = serial
+    before = {p.name: p.read_bytes() for p in (out / "records").glob("*.json")}
+    again = engine.run(STUDY, TINY, out)
+    assert again.ran == 0 and again.reused == len(before)
+    assert {p.name: p.read_bytes() for p in (out / "records").glob("*.json")} == before
+    assert [r["name"] for r in again.records] == [r["name"] for r in first.records]
+
+
+def test_truncated_failed_stale_and_foreign_records_run_again(serial, tmp_path):
+    out, first = serial
+    (tmp_path / "records").mkdir()
+    for p in (out / "records").glob("*.json"):
+        (tmp_path / "records" / p.name).write_bytes(p.read_bytes())
+    names = [r["name"] for r in first.records]
+    truncated, failed, stale, foreign = names[0], names[1], names[2], names[3]
+    path = tmp_path / "records"
+    (path / f"{truncated}.json").write_text((out / "records" / f"{truncated}.json").read_text()[:200])
+    for name, change in ((failed, {"status": "error"}), (stale, {"code_version": "0" * 16}),
+                         (foreign, {"name": "another-case"})):
+        rec = json.loads((path / f"{name}.json").read_text())
+        rec.update(change)
+        (path / f"{name}.json").write_text(json.dumps(rec))
+    again = engine.run(STUDY, TINY, tmp_path)
+    assert again.ran == 4 and again.reused == len(names) - 4
+    assert comparable(again) == comparable(first)  # re-run, and the same results
+
+
+def test_other_settings_run_again_but_other_cases_planned_do_not(serial, tmp_path):
+    out, _ = serial
+    import dataclasses
+    import shutil
+
+    shutil.copytree(out, tmp_path / "s", dirs_exist_ok=True)
+    more = dataclasses.replace(TINY, objectives=("compact",), jobs=2)  # picks cases, runs elsewhere
+    assert robustness.settings_key(more) == robustness.settings_key(TINY)
+    assert engine.run(STUDY, more, tmp_path / "s").ran == 0
+    other = dataclasses.replace(TINY, objectives=("compact",), cluster_tol_mm=0.5)
+    assert robustness.settings_key(other) != robustness.settings_key(TINY)
+
+
+def test_an_exception_in_a_case_is_an_error_record_with_its_traceback(tmp_path, monkeypatch):
+    def broken(case, config, cache):
+        raise RuntimeError(f"deliberate failure in {case.name}")
+
+    monkeypatch.setattr(robustness, "solve_case", broken)
+    config = RobustnessConfig(objectives=("compact",), solvers=("ipopt",), starts=2, variants=(Variant(points=36),))
+    outcome = engine.run(STUDY, config, tmp_path)
+    assert outcome.ran == 2 and engine.errors(outcome.records) == [c.name for c in robustness.plan(config)]
+    rec = outcome.records[0]
+    assert rec["status"] == "error" and rec["result"] is None
+    assert rec["error"] == f"RuntimeError: deliberate failure in {rec['name']}"
+    assert "Traceback (most recent call last)" in rec["traceback"] and "broken" in rec["traceback"]
+    summary = robustness.aggregate(outcome.records, config)
+    assert summary["rows"][0]["verified"] == 0 and summary["rows"][0]["failure_status"] == {"raised": 2}
+
+
+def test_a_local_process_pool_gives_the_same_records(serial, tmp_path):
+    _, first = serial
+    pooled = engine.run(STUDY, TINY, tmp_path, engine.Executor(jobs=2))
+    assert pooled.ran == len(first.records)
+    assert comparable(pooled) == comparable(first)
+    assert len({r["worker"] for r in pooled.records}) == 2  # both processes worked
+
+
+def test_a_dask_local_cluster_gives_the_same_records(serial, tmp_path):
+    import distributed  # the test extra installs it: this test never skips
+
+    _, first = serial
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                                  silence_logs=40) as cluster:
+        clustered = engine.run(STUDY, TINY, tmp_path, engine.Executor(scheduler=cluster.scheduler_address))
+    assert clustered.ran == len(first.records)
+    assert comparable(clustered) == comparable(first)
+    assert len({r["worker"] for r in clustered.records}) == 2
+
+
+def test_an_unreachable_scheduler_is_one_clear_error(tmp_path):
+    with pytest.raises(engine.ExecutorError, match=r"--scheduler = 'tcp://127.0.0.1:9': cannot reach"):
+        engine.run(STUDY, TINY, tmp_path, engine.Executor(scheduler="tcp://127.0.0.1:9", connect_timeout_s=1.0))
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"jobs": 0}, r"--jobs = 0: expected a whole number of processes in 1\.\.256"),
+    ({"jobs": 1.5}, r"--jobs = 1\.5"),
+    ({"scheduler": " "}, r"--scheduler = ' ': expected an address"),
+])
+def test_executor_settings_are_validated(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        engine.Executor(**kwargs)
