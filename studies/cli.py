@@ -17,6 +17,8 @@ SUBCOMMANDS = {
     "optimize": ("studies.optimize", "find an optimal design with IPOPT or differential evolution"),
     "reproduce": ("studies.reproduce", "recompute the paper's results and write tables, figures and a report"),
     "compare": ("studies.compare", "IPOPT against differential evolution over K seeds: records, CSV, LaTeX table, figures"),
+    "robustness": ("studies.robustness", "how reliably each solver reaches a verified optimum from K starts, per "
+                   "problem variant; locally or on a Dask cluster"),
 }
 
 
