@@ -19,7 +19,13 @@ DISTRIBUTIONS = ("ankle-rehab-design", "numpy", "scipy", "matplotlib", "casadi",
 
 
 def versions() -> dict:
-    """Python's and the numerical packages' versions (None for one not installed)."""
+    """Python's and the numerical packages' versions (None for one not installed); a copy,
+    read once per process (reading package metadata costs about 2 ms a package)."""
+    return dict(_versions())
+
+
+@functools.cache
+def _versions() -> dict:
     out = {"python": platform.python_version()}
     for dist in DISTRIBUTIONS:
         try:
