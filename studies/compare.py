@@ -526,6 +526,7 @@ TABLE_NOTES = (
 def _objective_time_figure(records, config, stem, dpi=150):
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
+    from matplotlib.ticker import NullFormatter
 
     from .figures import save_figure
 
@@ -554,11 +555,14 @@ def _objective_time_figure(records, config, stem, dpi=150):
                 ax.scatter(t[s == 0], rel[s == 0], marker=markers[solver], s=22, facecolors="none",
                            edgecolors=colour, label=f"{solver} (not verified)")
         ax.set_xscale("log")
+        # only the decades are labelled: the minor ticks' labels (2x10^-2, 3x10^-2, ...)
+        # ran into each other over a span of less than one decade
+        ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_yscale("symlog", linthresh=1e-7)
         ax.axhline(0.0, color="0.4", lw=0.6)
         ax.margins(y=0.12)
         ax.set_xlabel("wall time per seed (s)")
-        ax.set_ylabel(f"({objective} − IPOPT best) / |IPOPT best|")
+        ax.set_ylabel("(objective − IPOPT best) / |IPOPT best|" if ax is axes[0] else "")
         ax.set_title(f"{objective} (IPOPT best {f_ref:.6g} {UNITS[objective]})", fontsize=8)
         ax.grid(True, lw=0.4, alpha=0.5)
         ax.legend(fontsize=6)
@@ -632,7 +636,8 @@ def reproduce_section(ctx) -> None:
     outcome = run_study(config, ctx.config.design, data_dir)
     records = outcome["records"]
     summary = aggregate(records, config)
-    ctx.paragraph(f"{_scale_note(config).capitalize()}. Findings: " + " ".join(f + "." for f in summary["findings"]))
+    ctx.paragraph(f"{_scale_note(config).capitalize()}. Findings:")
+    ctx.bullets(f + "." for f in summary["findings"])
     ctx.table("nlp_vs_de", table_rows(summary), TABLE_COLUMNS, table_caption(config), TABLE_FORMATS,
               notes=TABLE_NOTES)
     if config.paper_readings:
