@@ -44,7 +44,7 @@ from typing import Literal
 import numpy as np
 
 from .cycle import crank_grid, point_model
-from .design import Design, DesignError
+from .design import MAX_LINK_LENGTH_M, Design, DesignError
 from .grashof import crank_rotation_margins
 from .kinematics import dead_centre_rocker_angles, rocker_range
 from .singularity import SINGULARITY_MEASURES
@@ -54,6 +54,11 @@ OBJECTIVES: tuple[str, ...] = ("paper", "transmission", "torque", "compact")
 EPIGRAPH_OBJECTIVES = ("transmission", "torque")
 LENGTH_SCALE_M = 0.1
 LINKS = ("ground", "crank", "coupler", "rocker")
+# The crank grid of the NLP: at most 3600 angles (0.1 deg steps), the largest grid benchmarked
+# (BENCHMARKS.md: build 12 s; measured here ~0.9 GB to build, 2.6 ms and 0.24 MB per point;
+# IPOPT 2.5-3.7 s per start). Finer grids add nothing the 0.01 deg verification does not check.
+MAX_POINTS = 3600
+MAX_LENGTH_MM = 1000.0 * MAX_LINK_LENGTH_M
 
 PARAMETERS = (
     "target_range_rad", "gamma_min_rad", "gamma_max_rad", "allowable_stress_pa",
@@ -74,7 +79,13 @@ def _number(owner, name, value, lo=-math.inf, hi=math.inf, lo_open=False):
 @dataclass(frozen=True)
 class ProblemConfig:
     """What the design problem asks; units in the names. Defaults: the paper's 80 deg
-    range and 100-300 mm bounds, the usual 30-150 deg transmission-angle limits."""
+    range and 100-300 mm bounds, the usual 30-150 deg transmission-angle limits.
+
+    Valid: ``points`` a whole number in 8..``MAX_POINTS`` (3600, the largest benchmarked
+    grid: about 12 s and 0.9 GB to build the NLP); ``lower_mm`` < ``upper_mm`` in
+    (0, 2000] mm (the 2 m link maximum of formulation.design); ``grashof_margin_mm`` in
+    [0, 2000]; ``ground_mm`` inside the box.
+    """
 
     objective: Objective = "transmission"
     points: int = 360
@@ -95,17 +106,19 @@ class ProblemConfig:
         if self.singularity_measure not in SINGULARITY_MEASURES:
             raise DesignError(f"{o}.singularity_measure = {self.singularity_measure!r}: "
                               f"expected one of {SINGULARITY_MEASURES}")
-        if isinstance(self.points, bool) or not isinstance(self.points, (int, np.integer)) or self.points < 8:
-            raise DesignError(f"{o}.points = {self.points!r}: expected a whole number >= 8")
-        _number(o, "lower_mm", self.lower_mm, 0, math.inf, lo_open=True)
-        _number(o, "upper_mm", self.upper_mm, 0, math.inf, lo_open=True)
+        if (isinstance(self.points, bool) or not isinstance(self.points, (int, np.integer))
+                or not 8 <= self.points <= MAX_POINTS):
+            raise DesignError(f"{o}.points = {self.points!r}: expected a whole number in 8..{MAX_POINTS} "
+                              "(the NLP grid; 3600 takes about 12 s and 0.9 GB to build)")
+        _number(o, "lower_mm", self.lower_mm, 0, MAX_LENGTH_MM, lo_open=True)
+        _number(o, "upper_mm", self.upper_mm, 0, MAX_LENGTH_MM, lo_open=True)
         if self.upper_mm <= self.lower_mm:
             raise DesignError(f"{o}.upper_mm = {self.upper_mm!r}: must be > lower_mm = {self.lower_mm!r}")
         _number(o, "target_range_deg", self.target_range_deg, 0, 180, lo_open=True)
         _number(o, "transmission_min_deg", self.transmission_min_deg, 0, 90)
         _number(o, "transmission_max_deg", self.transmission_max_deg, 90, 180)
         _number(o, "singularity_min", self.singularity_min, 0, 1)
-        _number(o, "grashof_margin_mm", self.grashof_margin_mm, 0)
+        _number(o, "grashof_margin_mm", self.grashof_margin_mm, 0, MAX_LENGTH_MM)
         if self.ground_mm is not None:
             _number(o, "ground_mm", self.ground_mm, self.lower_mm, self.upper_mm)
 

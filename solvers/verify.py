@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from formulation.design import Design, LinkLengths
+from formulation.design import MAX_LINK_LENGTH_M, Design, LinkLengths
 from formulation.grashof import GrashofClass, classify
 from formulation.kinematics import rocker_range, transmission_angle_extremes
 from formulation.problem import (LENGTH_SCALE_M, ProblemConfig, evaluate_rows, max_violation, objective_value,
@@ -40,7 +40,7 @@ def verify(lengths_mm, config: ProblemConfig, design: Design | None = None,
     design = design or Design()
     r = np.asarray(lengths_mm, dtype=float) / 1000.0
     nan2 = (math.nan, math.nan)
-    if r.shape != (4,) or not np.all(np.isfinite(r)) or np.any(r <= 0):
+    if r.shape != (4,) or not np.all(np.isfinite(r)) or np.any(r <= 0) or np.any(r > MAX_LINK_LENGTH_M):
         return Verification(False, math.inf, "lengths", math.nan, math.nan, nan2, "invalid", tolerance)
     cls = classify(LinkLengths(*r))
     if cls is not GrashofClass.CRANK_ROCKER:

@@ -150,8 +150,10 @@ def test_grashof_class_of_hand_made_linkages(mm, expected):
 
 
 def test_classification_does_not_depend_on_units():
-    for mm, expected in GRASHOF_CASES:
-        assert classify(LinkLengths(*(float(v) for v in mm))) is expected
+    # scales from micrometres to 5 mm per listed "mm" (LinkLengths refuses links over 2 m)
+    for scale in (1e-6, 1e-3, 5e-3):
+        for mm, expected in GRASHOF_CASES:
+            assert classify(LinkLengths(*(scale * float(v) for v in mm))) is expected
 
 
 def test_crank_rotation_margins_by_hand():

@@ -53,7 +53,8 @@ def test_paper_tube_stress_by_hand():
 
 
 def test_no_catalogue_tube_is_a_failure_not_a_success():
-    huge = Design(load=ExternalLoad(force_n=5e6, arm_m=0.082))
+    # 10 kN (the largest load ExternalLoad accepts) at 0.3 m: no 2 mm catalogue tube carries it
+    huge = Design(load=ExternalLoad(force_n=1e4, arm_m=0.3))
     result = size_section(huge, CONFIG)
     assert not result.success and result.chosen is None
     assert "no catalogue tube" in result.message
