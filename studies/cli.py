@@ -3,14 +3,26 @@
 
 Exit codes: 0 done, 1 the study ran but reports a failure (e.g. an optimizer that did not
 converge), 2 bad input (a one-line message on stderr, no traceback).
+
+Every input is checked before any work starts (studies.validate, the dataclasses' own
+validation). An unexpected exception inside a study never reaches the user as a traceback:
+the studies with records keep a failed case's or section's traceback in its record
+(``compare``: ``records/<case>.json``, ``reproduce``: ``records/<section>.json``), and
+anything that escapes a study is caught here, its traceback written to a file in the
+system's temporary directory (not the working directory: a crash should not litter it),
+and reported in one line on stderr naming the exception and that file, exit code 1.
 """
 from __future__ import annotations
 
 import argparse
 import importlib
 import sys
+import tempfile
+import traceback
 
 from formulation.design import DesignError
+
+from .validate import UsageError
 
 SUBCOMMANDS = {
     "analyze": ("studies.analyze", "evaluate one design over the crank cycle"),
@@ -20,15 +32,11 @@ SUBCOMMANDS = {
 }
 
 
-class UsageError(ValueError):
-    """Bad command-line input: exit code 2."""
-
-
 class OneLineParser(argparse.ArgumentParser):
     """argparse, but a usage error is one line on stderr (and exit code 2), no usage block."""
 
     def error(self, message):
-        self.exit(2, f"{self.prog}: error: {message}\n")
+        self.exit(2, f"{self.prog}: error: {' '.join(str(message).split())}\n")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -50,11 +58,33 @@ def main(argv=None) -> int:
     try:
         return importlib.import_module(args._module).run(args)
     except (DesignError, UsageError, ValueError) as exc:
-        print(f"ankle-design {args.command}: error: {exc}", file=sys.stderr)
+        print(f"ankle-design {args.command}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"ankle-design {args.command}: interrupted", file=sys.stderr)
         return 130
+    except Exception as exc:  # a bug, not bad input: one line, the traceback in a file
+        where = _write_traceback(args.command)
+        print(f"ankle-design {args.command}: internal error: {_one_line(exc)}"
+              + (f" (traceback in {where})" if where else ""), file=sys.stderr)
+        return 1
+
+
+def _one_line(exc: BaseException) -> str:
+    text = " ".join(str(exc).split())
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+
+
+def _write_traceback(command: str) -> str | None:
+    """The current exception's traceback in a new file in the temporary directory; its
+    path, or None when even that cannot be written."""
+    try:
+        with tempfile.NamedTemporaryFile("w", prefix=f"ankle-design-{command}-", suffix=".traceback.txt",
+                                         delete=False, encoding="utf-8") as fh:
+            fh.write(traceback.format_exc())
+            return fh.name
+    except OSError:
+        return None
 
 
 if __name__ == "__main__":

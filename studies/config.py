@@ -24,6 +24,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from formulation.design import Design
+from formulation.problem import MAX_POINTS
+
+from .validate import MAX_SEED, MAX_SEEDS
 
 
 class ConfigError(ValueError):
@@ -149,15 +152,25 @@ def from_table(cls, table: dict, prefix: str = "", base=None):
 
 
 def load_toml(path) -> dict:
-    """Read a TOML file; a missing or malformed file is a ConfigError naming it."""
+    """Read a TOML file; a missing, unreadable, non-regular (a directory, a FIFO that would
+    block) or malformed file is a ConfigError naming it."""
     path = Path(path)
     try:
+        if path.exists() and not path.is_file():
+            kind = "a directory" if path.is_dir() else "not a regular file"
+            raise ConfigError(f"config file {str(path)!r}: is {kind}; expected a TOML file")
         with path.open("rb") as fh:
             return tomllib.load(fh)
     except FileNotFoundError:
         raise ConfigError(f"config file {str(path)!r} not found") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"config file {str(path)!r}: invalid TOML: {exc}") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"config file {str(path)!r}: not UTF-8 text ({exc.reason} at byte {exc.start}); "
+                          "expected a TOML file") from None
+    except OSError as exc:  # a directory, no permission, an I/O error
+        raise ConfigError(f"config file {str(path)!r}: cannot be read ({exc.strerror or type(exc).__name__}); "
+                          "expected a readable TOML file") from None
 
 
 def load_config(cls, path=None):
@@ -185,9 +198,21 @@ def to_dict(obj) -> dict:
     return plain(dataclasses.asdict(obj))
 
 
-def _whole(owner: str, name: str, value, minimum: int) -> None:
-    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        raise ConfigError(f"{owner}.{name} = {value!r}: expected a whole number >= {minimum}")
+def _whole(owner: str, name: str, value, minimum: int, maximum: int, why: str = "") -> None:
+    if isinstance(value, bool) or not isinstance(value, int) or not minimum <= value <= maximum:
+        note = f" ({why})" if why else ""
+        raise ConfigError(f"{owner}.{name} = {value!r}: expected a whole number >= {minimum} and "
+                          f"<= {maximum}{note}")
+
+
+# ReproduceConfig's counts (README, "Limits"): the figure grid is also the grid of the
+# nlp_vs_de section's NLP, so it has the NLP's maximum; the comparison grid is numpy only,
+# up to the 0.01 deg verification grid; frames are rendered one by one (about 0.1 s each).
+MAX_COMPARISON_POINTS = 36_000
+MAX_ANIMATION_FRAMES = 720
+MAX_ANIMATION_FPS = 100  # GIF frame delays are in 10 ms steps
+MAX_DPI = 600
+MAX_SNAPSHOTS = 36
 
 
 @dataclass(frozen=True)
@@ -199,7 +224,14 @@ class ReproduceConfig:
     numbers (:mod:`studies.reproduction`). With ``quick`` the ``quick_*`` values replace
     ``points``, ``comparison_points``, ``animation_frames`` and ``seeds`` (for tests).
     ``seeds`` are for the stochastic sections (the DE comparison). The transmission-angle
-    limits are the ones drawn in its figure. ``design`` is the device analysed.
+    limits are the ones drawn in its figure. ``design`` is the device analysed (``reproduce``
+    refuses one that is not a crank-rocker before it starts).
+
+    Valid counts: ``points``, ``quick_points`` in 4..3600 (formulation.problem.MAX_POINTS:
+    the nlp_vs_de section builds the NLP on this grid); ``comparison_points`` and
+    ``quick_comparison_points`` in 4..36 000 (the 0.01 deg verification grid);
+    ``animation_frames`` in 2..720; ``animation_fps`` in 1..100; ``dpi`` in 10..600;
+    ``seeds`` 1..100 whole numbers in 0..2**32 - 1; at most 36 finite snapshot angles.
     """
 
     out_dir: str = "results"
@@ -224,18 +256,27 @@ class ReproduceConfig:
         owner = type(self).__name__
         if not isinstance(self.out_dir, str) or not self.out_dir:
             raise ConfigError(f"{owner}.out_dir = {self.out_dir!r}: expected a non-empty path")
-        for name, minimum in (("points", 4), ("quick_points", 4), ("comparison_points", 4),
-                              ("quick_comparison_points", 4), ("animation_frames", 2),
-                              ("quick_animation_frames", 2), ("animation_fps", 1), ("dpi", 10)):
-            _whole(owner, name, getattr(self, name), minimum)
+        for name, minimum, maximum, why in (
+                ("points", 4, MAX_POINTS, "the NLP grid of nlp_vs_de"),
+                ("quick_points", 4, MAX_POINTS, "the NLP grid of nlp_vs_de"),
+                ("comparison_points", 4, MAX_COMPARISON_POINTS, "at most the 0.01 deg grid"),
+                ("quick_comparison_points", 4, MAX_COMPARISON_POINTS, "at most the 0.01 deg grid"),
+                ("animation_frames", 2, MAX_ANIMATION_FRAMES, ""),
+                ("quick_animation_frames", 2, MAX_ANIMATION_FRAMES, ""),
+                ("animation_fps", 1, MAX_ANIMATION_FPS, ""), ("dpi", 10, MAX_DPI, "")):
+            _whole(owner, name, getattr(self, name), minimum, maximum, why)
         for name in ("seeds", "quick_seeds"):
             seeds = getattr(self, name)
-            if not seeds or any(isinstance(s, bool) or not isinstance(s, int) or s < 0 for s in seeds):
-                raise ConfigError(f"{owner}.{name} = {seeds!r}: expected a non-empty list of "
-                                  "whole numbers >= 0")
-        if not self.snapshot_crank_deg or not all(math.isfinite(a) for a in self.snapshot_crank_deg):
-            raise ConfigError(f"{owner}.snapshot_crank_deg = {self.snapshot_crank_deg!r}: "
-                              "expected a non-empty list of finite angles, deg")
+            if (not isinstance(seeds, tuple) or not 1 <= len(seeds) <= MAX_SEEDS
+                    or any(isinstance(s, bool) or not isinstance(s, int) or not 0 <= s <= MAX_SEED for s in seeds)):
+                raise ConfigError(f"{owner}.{name} = {seeds!r}: expected 1..{MAX_SEEDS} whole numbers "
+                                  f"in 0..{MAX_SEED}")
+        angles = self.snapshot_crank_deg
+        if (not isinstance(angles, tuple) or not 1 <= len(angles) <= MAX_SNAPSHOTS
+                or not all(isinstance(a, (int, float)) and not isinstance(a, bool) and math.isfinite(a)
+                           for a in angles)):
+            raise ConfigError(f"{owner}.snapshot_crank_deg = {angles!r}: "
+                              f"expected 1..{MAX_SNAPSHOTS} finite angles, deg")
         lo, hi = self.transmission_min_deg, self.transmission_max_deg
         if not 0.0 <= lo < 90.0:
             raise ConfigError(f"{owner}.transmission_min_deg = {lo!r}: expected 0 <= min < 90 deg")
