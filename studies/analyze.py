@@ -1,4 +1,9 @@
-"""`ankle-design analyze`: one design over the crank cycle, as text or one JSON object."""
+"""`ankle-design analyze`: one design over the crank cycle, as text or one JSON object.
+
+Valid input (checked before any work): four link lengths in (0, 2000] mm forming a
+crank-rocker, ``--points`` in 4..360 000 (:data:`studies.validate.MAX_ANALYZE_POINTS`), a
+load in (0, 10 000] N at an arm in (0, 1000] mm (formulation.design's physical ranges).
+"""
 from __future__ import annotations
 
 import argparse
@@ -7,26 +12,30 @@ import json
 import numpy as np
 
 from formulation.cycle import analyze
-from formulation.design import Design, ExternalLoad, LinkLengths
+from formulation.design import MAX_LOAD_ARM_M, MAX_LOAD_FORCE_N, Design, ExternalLoad, LinkLengths
+from formulation.grashof import require_crank_rocker
+
+from .validate import MAX_ANALYZE_POINTS, check_count, check_load, finite_float, naming
 
 PAPER_LENGTHS_MM = (280.0, 104.0, 235.0, 164.0)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     d = ExternalLoad()
-    parser.add_argument("--lengths", nargs="+", type=float, default=list(PAPER_LENGTHS_MM),
-                        metavar="MM", help="r1 r2 r3 r4: ground, crank, coupler, rocker, mm "
-                        "(default: the paper's %(default)s)")
+    parser.add_argument("--lengths", nargs="+", type=finite_float, default=list(PAPER_LENGTHS_MM),
+                        metavar="MM", help="r1 r2 r3 r4: ground, crank, coupler, rocker, mm, each in "
+                        "(0, 2000], a crank-rocker (default: the paper's %(default)s)")
     parser.add_argument("--points", type=int, default=360,
-                        help="crank angles over one turn (default: %(default)s)")
-    parser.add_argument("--load", type=float, default=d.force_n, metavar="N",
-                        help="external load F_E on the rocker, N (default: %(default).2f, the "
-                        "foot + shank weight of the 150 kg subject)")
-    parser.add_argument("--load-arm", type=float, default=1000 * d.arm_m, metavar="MM",
-                        help="arm r_E of F_E from the rocker pivot O4 along the rocker, mm "
-                        "(default: %(default)s)")
-    parser.add_argument("--load-direction", type=float, default=d.direction_deg, metavar="DEG",
-                        help="direction of F_E from +X2, degrees (default: %(default)s, down)")
+                        help=f"crank angles over one turn, 4..{MAX_ANALYZE_POINTS} (at the maximum "
+                        "about 3 s and 0.3 GB with --json) (default: %(default)s)")
+    parser.add_argument("--load", type=finite_float, default=d.force_n, metavar="N",
+                        help=f"external load F_E on the rocker, N, in (0, {MAX_LOAD_FORCE_N:g}] "
+                        "(default: %(default).2f, the foot + shank weight of the 150 kg subject)")
+    parser.add_argument("--load-arm", type=finite_float, default=1000 * d.arm_m, metavar="MM",
+                        help="arm r_E of F_E from the rocker pivot O4 along the rocker, mm, in "
+                        f"(0, {1000 * MAX_LOAD_ARM_M:g}] (default: %(default)s)")
+    parser.add_argument("--load-direction", type=finite_float, default=d.direction_deg, metavar="DEG",
+                        help="direction of F_E from +X2, degrees, in [-360, 360] (default: %(default)s, down)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
@@ -34,9 +43,13 @@ def design_from_args(args) -> Design:
     if len(args.lengths) != 4:
         raise ValueError(f"--lengths = {args.lengths}: expected 4 lengths r1 r2 r3 r4 in mm, "
                          f"got {len(args.lengths)}")
-    load = ExternalLoad(force_n=args.load, direction_deg=args.load_direction,
-                        arm_m=args.load_arm / 1000.0)
-    return Design(lengths=LinkLengths.from_mm(*args.lengths), load=load)
+    with naming("--lengths"):
+        lengths = require_crank_rocker(LinkLengths.from_mm(*args.lengths))
+    check_load(args.load, args.load_arm)
+    with naming("--load-direction"):
+        load = ExternalLoad(force_n=args.load, direction_deg=args.load_direction,
+                            arm_m=args.load_arm / 1000.0)
+    return Design(lengths=lengths, load=load)
 
 
 def _round_list(a, nd=6):
@@ -44,8 +57,7 @@ def _round_list(a, nd=6):
 
 
 def run(args) -> int:
-    if args.points < 4:
-        raise ValueError(f"--points = {args.points}: expected a whole number >= 4")
+    check_count("--points", args.points, 4, MAX_ANALYZE_POINTS, "crank angles over one turn")
     result = analyze(design_from_args(args), points=args.points)
     summary = result.summary()
     if args.json:

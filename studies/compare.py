@@ -43,6 +43,7 @@ import math
 import statistics
 import sys
 import time
+import traceback
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -50,10 +51,12 @@ from pathlib import Path
 import numpy as np
 
 from formulation.design import Design, LinkLengths
-from formulation.problem import OBJECTIVES, ProblemConfig
+from formulation.problem import MAX_POINTS, OBJECTIVES, ProblemConfig
 
 from .atomic import write_text
 from .report import jsonable
+from .validate import (MAX_SEED, MAX_SEEDS, MAX_STARTS, check_count, check_range, finite_float,
+                       prepare_out_dir)
 
 SOLVER_IPOPT, SOLVER_DE, SOLVER_BAND = "ipopt", "de", "ipopt-band"
 SOLVER_EXCHANGE = "ipopt-exchange"
@@ -64,11 +67,22 @@ UNITS = {"paper": "deg", "transmission": "deg", "torque": "N m", "compact": "mm"
 AGREE_RTOL = 1e-3  # DE and IPOPT "agree" when their best objectives are this close (relative)
 BETTER_RTOL = 1e-6  # a difference beyond this (relative) is reported as one solver being better
 RECORDS_DIR = "records"
+MAX_DE_MAXITER = 100_000  # DE generations; with the default tol DE stops after a few hundred
+MAX_DE_POPSIZE = 100  # scipy's popsize: individuals = popsize * 4 lengths
+MAX_JOBS = len(OBJECTIVES)  # one process per objective
 
 
 @dataclass(frozen=True)
 class CompareConfig:
-    """Settings of the comparison; units in the names. Validated on construction."""
+    """Settings of the comparison; units in the names. Validated on construction.
+
+    Valid: 1..``MAX_SEEDS`` (100) distinct ``seeds`` in 0..2**32 - 1; ``points`` in 8..3600
+    (formulation.problem.MAX_POINTS, the NLP grid: about 12 s and 0.9 GB to build);
+    ``ipopt_starts`` in 1..100; ``de_maxiter`` in 1..100 000; ``de_popsize`` in 5..100;
+    ``de_tol`` in [0, 1]; ``jobs`` in 1..4 (one process per objective). Each count is
+    bounded, not their product: the run grows with seeds x objectives x starts x points
+    (README, "Limits").
+    """
 
     seeds: tuple[int, ...] = tuple(range(10))
     objectives: tuple[str, ...] = OBJECTIVES
@@ -85,18 +99,22 @@ class CompareConfig:
 
     def __post_init__(self):
         o = type(self).__name__
-        if not self.seeds or any(isinstance(s, bool) or not isinstance(s, int) or s < 0 for s in self.seeds):
-            raise ValueError(f"{o}.seeds = {self.seeds!r}: expected a non-empty list of whole numbers >= 0")
+        if (not isinstance(self.seeds, tuple) or not 1 <= len(self.seeds) <= MAX_SEEDS
+                or any(isinstance(s, bool) or not isinstance(s, int) or not 0 <= s <= MAX_SEED for s in self.seeds)):
+            raise ValueError(f"{o}.seeds = {self.seeds!r}: expected 1..{MAX_SEEDS} whole numbers in 0..{MAX_SEED}")
         if len(set(self.seeds)) != len(self.seeds):
             raise ValueError(f"{o}.seeds = {self.seeds!r}: seeds repeat")
         if not self.objectives or any(ob not in OBJECTIVES for ob in self.objectives):
             raise ValueError(f"{o}.objectives = {self.objectives!r}: expected some of {OBJECTIVES}")
-        for name, lo in (("points", 8), ("ipopt_starts", 1), ("de_maxiter", 1), ("de_popsize", 5), ("jobs", 1)):
+        for name, lo, hi in (("points", 8, MAX_POINTS), ("ipopt_starts", 1, MAX_STARTS),
+                             ("de_maxiter", 1, MAX_DE_MAXITER), ("de_popsize", 5, MAX_DE_POPSIZE),
+                             ("jobs", 1, MAX_JOBS)):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < lo:
-                raise ValueError(f"{o}.{name} = {v!r}: expected a whole number >= {lo}")
-        if not (isinstance(self.de_tol, (int, float)) and self.de_tol >= 0 and math.isfinite(self.de_tol)):
-            raise ValueError(f"{o}.de_tol = {self.de_tol!r}: expected a finite number >= 0")
+            if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
+                raise ValueError(f"{o}.{name} = {v!r}: expected a whole number in {lo}..{hi}")
+        if not (isinstance(self.de_tol, (int, float)) and not isinstance(self.de_tol, bool)
+                and math.isfinite(self.de_tol) and 0 <= self.de_tol <= 1):
+            raise ValueError(f"{o}.de_tol = {self.de_tol!r}: expected a finite number in [0, 1]")
         if self.ground_mm is not None:
             ProblemConfig(ground_mm=self.ground_mm)  # raises naming ground_mm when out of the box
 
@@ -223,13 +241,15 @@ def solve_case(case: Case, config: CompareConfig, design: Design, solvers: _Solv
 
 
 def run_case(case: Case, config: CompareConfig, design: Design, solvers: _Solvers, out_dir: Path) -> dict:
-    """Solve one case and write its record; an exception becomes an ``error`` record."""
+    """Solve one case and write its record; an exception becomes an ``error`` record with
+    the exception in ``error`` and its ``traceback``."""
     t0 = time.perf_counter()
     try:
         result = solve_case(case, config, design, solvers)
-        body = {"status": "ok", "error": None, "result": _result_dict(result)}
+        body = {"status": "ok", "error": None, "traceback": None, "result": _result_dict(result)}
     except Exception as exc:  # a crashed case is data for the report, not the end of the study
-        body = {"status": "error", "error": f"{type(exc).__name__}: {exc}", "result": None}
+        body = {"status": "error", "error": f"{type(exc).__name__}: {exc}",
+                "traceback": traceback.format_exc(), "result": None}
     problem = config.problem(case.objective)
     record = {
         "case": dataclasses.asdict(case), "name": case.name, **body,
@@ -667,21 +687,27 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "ground_mm = 280.0, ...) and a [design] table (e.g. [design.load] force_n = 100, N); "
         "options given here override it (default: none)")
     arg("--seeds", type=int, default=None, metavar="K",
-        help=f"seeds 0..K-1 for DE and the IPOPT start generator (default: {len(d.seeds)})")
+        help=f"seeds 0..K-1 for DE and the IPOPT start generator, K in 1..{MAX_SEEDS} "
+        f"(default: {len(d.seeds)})")
     arg("--out", metavar="DIR", default="results/compare",
-        help="output directory; records in DIR/records/ (default: %(default)s)")
+        help="output directory, created after every other input is checked; records in "
+        "DIR/records/ (default: %(default)s)")
     arg("--objectives", nargs="+", choices=OBJECTIVES, default=None,
         help="objectives to compare (default: all)")
     arg("--ground-mm", default=None, metavar="MM|free",
-        help=f"fixed ground link, mm, or 'free' (default: {d.ground_mm}, the paper's)")
-    arg("--points", type=int, default=None, help=f"crank-grid points (default: {d.points})")
+        help=f"fixed ground link, mm, in 100..300 (the length box), or 'free' (default: {d.ground_mm}, the paper's)")
+    arg("--points", type=int, default=None,
+        help=f"crank-grid points, 8..{MAX_POINTS} (the NLP grid) (default: {d.points})")
     arg("--starts", type=int, default=None,
-        help=f"IPOPT: generated starts per seed (default: {d.ipopt_starts})")
-    arg("--de-maxiter", type=int, default=None, help=f"DE generations (default: {d.de_maxiter})")
-    arg("--de-tol", type=float, default=None, help=f"DE relative tolerance (default: {d.de_tol:g})")
+        help=f"IPOPT: generated starts per seed, 1..{MAX_STARTS} (default: {d.ipopt_starts})")
+    arg("--de-maxiter", type=int, default=None,
+        help=f"DE generations, 1..{MAX_DE_MAXITER} (default: {d.de_maxiter})")
+    arg("--de-tol", type=finite_float, default=None,
+        help=f"DE relative tolerance, in [0, 1] (default: {d.de_tol:g})")
     arg("--no-paper-readings", action="store_true",
         help="leave out the paper's DE (printed and intended pseudo-objective)")
-    arg("--jobs", type=int, default=None, help=f"processes, one objective each (default: {d.jobs})")
+    arg("--jobs", type=int, default=None,
+        help=f"processes, one objective each, 1..{MAX_JOBS} (default: {d.jobs})")
     arg("--no-progress", action="store_true", help="no per-case lines on stderr")
 
 
@@ -706,18 +732,22 @@ def config_from_args(args) -> CompareConfig:
 def settings_from_args(args) -> tuple[CompareConfig, Design]:
     base, design = load_settings(getattr(args, "config", None))
     given = {}
+    for opt, lo, hi in (("seeds", 1, MAX_SEEDS), ("points", 8, MAX_POINTS), ("starts", 1, MAX_STARTS),
+                        ("de_maxiter", 1, MAX_DE_MAXITER), ("jobs", 1, MAX_JOBS)):
+        if getattr(args, opt) is not None:
+            check_count(f"--{opt.replace('_', '-')}", getattr(args, opt), lo, hi)
+    if args.de_tol is not None:
+        check_range("--de-tol", args.de_tol, 0.0, 1.0, "(relative)")
     if args.seeds is not None:
-        if args.seeds < 1:
-            raise ValueError(f"--seeds = {args.seeds}: expected at least 1")
         given["seeds"] = tuple(range(args.seeds))
     if args.objectives is not None:
         given["objectives"] = tuple(args.objectives)
     if args.ground_mm is not None:
         text = str(args.ground_mm).strip().lower()
         try:
-            given["ground_mm"] = None if text == "free" else float(text)
-        except ValueError:
-            raise ValueError(f"--ground-mm = {args.ground_mm!r}: expected a length in mm or 'free'") from None
+            given["ground_mm"] = None if text == "free" else finite_float(text)
+        except (ValueError, argparse.ArgumentTypeError):
+            raise ValueError(f"--ground-mm = {args.ground_mm!r}: expected a finite length in mm or 'free'") from None
     for opt, name in (("points", "points"), ("starts", "ipopt_starts"), ("de_maxiter", "de_maxiter"),
                       ("de_tol", "de_tol"), ("jobs", "jobs")):
         if getattr(args, opt) is not None:
@@ -730,7 +760,7 @@ def settings_from_args(args) -> tuple[CompareConfig, Design]:
 def run(args) -> int:
     """The CLI: run the study (resuming), write the outputs, print the findings."""
     config, design = settings_from_args(args)
-    out = Path(args.out)
+    out = prepare_out_dir(args.out, "--out")  # after every other check: bad input writes nothing
     t0 = time.perf_counter()
     outcome = run_study(config, design, out, progress=not args.no_progress)
     summary = write_outputs(outcome["records"], config, out)
@@ -743,6 +773,9 @@ def run(args) -> int:
           f"{out / 'objective_vs_time.pdf'}, summary {out / 'summary.json'}")
     if summary["errors"]:
         print(f"  cases that raised: {', '.join(summary['errors'])}")
+        n = len(summary["errors"])
+        print(f"ankle-design compare: error: {n} case{'' if n == 1 else 's'} raised "
+              f"({', '.join(summary['errors'])}); tracebacks in {out / RECORDS_DIR}/", file=sys.stderr)
         return 1
     return 0
 

@@ -16,7 +16,9 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 from formulation.design import Design, DesignError
-from formulation.problem import OBJECTIVES, ProblemConfig
+from formulation.problem import MAX_POINTS, OBJECTIVES, ProblemConfig
+
+from .validate import MAX_SEED, MAX_STARTS, check_count, check_load, finite_float
 
 SOLVERS = ("ipopt", "ipopt-exchange", "de")
 PAPER_READINGS = ("printed", "intended")
@@ -24,7 +26,12 @@ PAPER_READINGS = ("printed", "intended")
 
 @dataclass(frozen=True)
 class OptimizeConfig:
-    """What `optimize` solves and how."""
+    """What `optimize` solves and how.
+
+    Valid: ``seed`` in 0..2**32 - 1, ``starts`` in 1..``MAX_STARTS`` (100; at the largest NLP
+    grid, 3600 points, about 6 min of IPOPT); ``problem`` and ``design`` validate their own
+    fields (ProblemConfig.points <= 3600, the physical ranges of formulation.design).
+    """
 
     solver: Literal["ipopt", "ipopt-exchange", "de"] = "ipopt"
     seed: int = 0
@@ -36,10 +43,10 @@ class OptimizeConfig:
     def __post_init__(self):
         if self.solver not in SOLVERS:
             raise DesignError(f"OptimizeConfig.solver = {self.solver!r}: expected one of {SOLVERS}")
-        for name, lo in (("seed", 0), ("starts", 1)):
+        for name, lo, hi in (("seed", 0, MAX_SEED), ("starts", 1, MAX_STARTS)):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < lo:
-                raise DesignError(f"OptimizeConfig.{name} = {v!r}: expected a whole number >= {lo}")
+            if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
+                raise DesignError(f"OptimizeConfig.{name} = {v!r}: expected a whole number in {lo}..{hi}")
         if self.paper_reading is not None:
             if self.paper_reading not in PAPER_READINGS:
                 raise DesignError(f"OptimizeConfig.paper_reading = {self.paper_reading!r}: "
@@ -64,23 +71,28 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     arg("--objective", choices=OBJECTIVES, default=None,
         help="paper: |min theta4| (eq 30), deg; transmission: max|gamma - 90 deg|, deg; torque: "
         f"peak input torque, N m; compact: sum of lengths, mm (default: {c.objective})")
-    arg("--target-range-deg", type=float, default=None,
-        help=f"rocker swing, degrees (default: {c.target_range_deg:g})")
-    arg("--points", type=int, default=None, help=f"crank-grid points of the NLP (default: {c.points})")
-    arg("--seed", type=int, default=None, help=f"seed of the start generator / DE (default: {o.seed})")
-    arg("--starts", type=int, default=None, help=f"IPOPT: number of generated starts (default: {o.starts})")
-    arg("--bounds-mm", type=float, nargs=2, default=None, metavar=("LO", "HI"),
-        help=f"link-length box, mm (default: {c.lower_mm:g} {c.upper_mm:g})")
-    arg("--transmission-deg", type=float, nargs=2, default=None, metavar=("MIN", "MAX"),
-        help=f"transmission-angle limits, deg (default: {c.transmission_min_deg:g} {c.transmission_max_deg:g})")
-    arg("--singularity-min", type=float, default=None,
-        help=f"lower limit of the singularity margin, 1 (default: {c.singularity_min:g})")
-    arg("--ground-mm", type=float, default=None,
-        help="fix the ground link r1, mm, which fixes the scale (default: free)")
-    arg("--load", type=float, default=None, metavar="N",
-        help=f"external load F_E, N (default: {d.load.force_n:.2f})")
-    arg("--load-arm", type=float, default=None, metavar="MM",
-        help=f"arm r_E of F_E from O4, mm (default: {1000 * d.load.arm_m:g})")
+    arg("--target-range-deg", type=finite_float, default=None,
+        help=f"rocker swing, degrees, in (0, 180] (default: {c.target_range_deg:g})")
+    arg("--points", type=int, default=None,
+        help=f"crank-grid points of the NLP, 8..{MAX_POINTS} (at the maximum about 12 s and 0.9 GB "
+        f"to build, 3-4 s per IPOPT start) (default: {c.points})")
+    arg("--seed", type=int, default=None,
+        help=f"seed of the start generator / DE, 0..{MAX_SEED} (default: {o.seed})")
+    arg("--starts", type=int, default=None,
+        help=f"IPOPT: number of generated starts, 1..{MAX_STARTS} (default: {o.starts})")
+    arg("--bounds-mm", type=finite_float, nargs=2, default=None, metavar=("LO", "HI"),
+        help=f"link-length box, mm, 0 < LO < HI <= 2000 (default: {c.lower_mm:g} {c.upper_mm:g})")
+    arg("--transmission-deg", type=finite_float, nargs=2, default=None, metavar=("MIN", "MAX"),
+        help="transmission-angle limits, deg, MIN in [0, 90], MAX in [90, 180] "
+        f"(default: {c.transmission_min_deg:g} {c.transmission_max_deg:g})")
+    arg("--singularity-min", type=finite_float, default=None,
+        help=f"lower limit of the singularity margin, 1, in [0, 1] (default: {c.singularity_min:g})")
+    arg("--ground-mm", type=finite_float, default=None,
+        help="fix the ground link r1, mm, inside the box, which fixes the scale (default: free)")
+    arg("--load", type=finite_float, default=None, metavar="N",
+        help=f"external load F_E, N, in (0, 10000] (default: {d.load.force_n:.2f})")
+    arg("--load-arm", type=finite_float, default=None, metavar="MM",
+        help=f"arm r_E of F_E from O4, mm, in (0, 1000] (default: {1000 * d.load.arm_m:g})")
     arg("--paper-reading", choices=PAPER_READINGS, default=None,
         help="with --solver de --objective paper: the paper's pseudo-objective (eqs 24-31) "
         "as printed or in its intended reading (default: our constraints)")
@@ -90,6 +102,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def config_from_args(args) -> OptimizeConfig:
     from .config import load_config
 
+    if args.points is not None:
+        check_count("--points", args.points, 8, MAX_POINTS, "crank-grid points of the NLP")
+    if args.starts is not None:
+        check_count("--starts", args.starts, 1, MAX_STARTS, "IPOPT starts")
+    if args.seed is not None:
+        check_count("--seed", args.seed, 0, MAX_SEED)
+    check_load(args.load, args.load_arm)
     base = load_config(OptimizeConfig, args.config)
     problem, design = base.problem, base.design
     p = {}

@@ -53,8 +53,10 @@ import numpy as np
 from tqdm import tqdm
 
 from formulation.cycle import CycleAnalysis, analyze
+from formulation.grashof import require_crank_rocker
 from formulation.kinematics import dead_centre_crank_angles, paper_form
 from formulation.loop_closure import solve_loop_closure
+from formulation.problem import MAX_POINTS
 from formulation.singularity import eigenvalues
 from formulation.stress import LINKS
 
@@ -62,6 +64,7 @@ from . import figures, latex, paper_values, reproduction
 from .atomic import write_text
 from .config import ReproduceConfig, load_config, to_dict
 from .report import CompileStatus, compile_report, jsonable, write_report, write_summary
+from .validate import check_count, naming, prepare_out_dir
 
 TABLES_DIR = "tables"
 FIGURES_DIR = "figures"
@@ -673,7 +676,8 @@ def reproduce(config: ReproduceConfig, *, only: Sequence[str] | None = None,
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     d = ReproduceConfig()
     parser.add_argument("--out", metavar="DIR", default=None,
-                        help=f"output directory (default: the config's out_dir, {d.out_dir}/)")
+                        help="output directory, created after every other input is checked "
+                        f"(default: the config's out_dir, {d.out_dir}/)")
     parser.add_argument("--quick", action="store_true",
                         help=f"a fast run for tests: {d.quick_points} crank angles for the "
                         f"figures (default {d.points}), {d.quick_comparison_points} for the "
@@ -684,8 +688,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "[design.load] force_n = 100 (N); unknown keys are errors "
                         "(default: none, the paper's values)")
     parser.add_argument("--points", type=int, default=None, metavar="N",
-                        help=f"crank angles over one turn for the figures and headline numbers "
-                        f"(default: the config's, {d.points})")
+                        help=f"crank angles over one turn for the figures and headline numbers, "
+                        f"4..{MAX_POINTS} (also the NLP grid of nlp_vs_de) (default: the config's, {d.points})")
     parser.add_argument("--only", nargs="+", metavar="SECTION", default=None,
                         help="run only these sections (default: all: "
                         f"{', '.join(s.name for s in SECTIONS)})")
@@ -696,6 +700,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def config_from_args(args) -> ReproduceConfig:
+    if args.points is not None:
+        check_count("--points", args.points, 4, MAX_POINTS, "also the NLP grid of nlp_vs_de")
     config = load_config(ReproduceConfig, args.config)
     changes = {}
     if args.out is not None:
@@ -711,6 +717,10 @@ def config_from_args(args) -> ReproduceConfig:
 
 def run(args) -> int:
     config = config_from_args(args)
+    plan(args.only)  # unknown section names are errors before anything is written
+    with naming("design.lengths"):
+        require_crank_rocker(config.design.lengths)
+    prepare_out_dir(config.out_dir, "--out" if args.out is not None else "out_dir")
     summary = reproduce(config, only=args.only, progress=not args.no_progress)
     out = Path(config.out_dir)
     card = summary["scorecard"][-1] if summary["scorecard"] else None
