@@ -52,9 +52,19 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _parse(parser: argparse.ArgumentParser, argv):
+    """parse_args, but a value left over is reported by the subcommand's parser, so the
+    line names the command (``ankle-design analyze: error: unrecognized arguments: 72``)."""
+    args, extra = parser.parse_known_args(argv)
+    if extra:
+        sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+        sub.choices[args.command].error(f"unrecognized arguments: {' '.join(extra)}")
+    return args
+
+
 def main(argv=None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = _parse(parser, argv)
     try:
         return importlib.import_module(args._module).run(args)
     except (DesignError, UsageError, ValueError) as exc:

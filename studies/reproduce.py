@@ -737,6 +737,10 @@ def run(args) -> int:
     if summary["pending_hooks"]:
         print(f"  not yet in the job: {', '.join(summary['pending_hooks'])}")
     print(f"  summary: {out / 'summary.json'}")
+    failed = [name for name, sec in summary["sections"].items() if sec["status"] != "ok"]
+    if failed:
+        print(f"ankle-design reproduce: error: section{'' if len(failed) == 1 else 's'} "
+              f"{', '.join(failed)} failed; tracebacks in {out / RECORDS_DIR}/", file=sys.stderr)
     return 0 if summary["status"] == "ok" else 1
 
 
