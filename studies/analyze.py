@@ -27,7 +27,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "(0, 2000], a crank-rocker (default: the paper's %(default)s)")
     parser.add_argument("--points", type=int, default=360,
                         help=f"crank angles over one turn, 4..{MAX_ANALYZE_POINTS} (at the maximum "
-                        "about 3 s and 0.3 GB with --json) (default: %(default)s)")
+                        "about 2 s and 0.3 GB with --json) (default: %(default)s)")
     parser.add_argument("--load", type=finite_float, default=d.force_n, metavar="N",
                         help=f"external load F_E on the rocker, N, in (0, {MAX_LOAD_FORCE_N:g}] "
                         "(default: %(default).2f, the foot + shank weight of the 150 kg subject)")

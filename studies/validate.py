@@ -15,7 +15,7 @@ Limits on counts (the physical ranges live with the data, formulation.design and
 formulation.problem). Measured on the project's 2-core machine (README, "Limits"):
 
 * ``analyze --points`` <= :data:`MAX_ANALYZE_POINTS` (360 000, 0.001 deg steps):
-  about 3 s and 0.3 GB with ``--json`` (which prints 20 MB);
+  about 2 s and 0.3 GB with ``--json`` (which prints 20 MB);
 * NLP grids (``optimize --points``, ``compare --points``, ``reproduce --points``) <=
   formulation.problem.MAX_POINTS (3600): about 12 s and 0.9 GB to build, 2.5-3.7 s per
   IPOPT start;
