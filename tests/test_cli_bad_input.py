@@ -12,6 +12,7 @@ for the commands without records, in a file the line names).
 """
 import argparse
 import json
+import math
 import shutil
 import subprocess
 import sys
@@ -20,6 +21,8 @@ from pathlib import Path
 
 import pytest
 
+from formulation.design import MAX_LOAD_ARM_M, MAX_LOAD_FORCE_N, DesignError, ExternalLoad, LinkLengths
+from formulation.problem import MAX_POINTS, ProblemConfig
 from studies import validate
 from studies.cli import SUBCOMMANDS, build_parser, main
 
@@ -38,6 +41,7 @@ CONFIGS = {
     "triple_rocker.toml": "[design.lengths]\nground_m = 0.3\n",
     "seeds_negative.toml": "seeds = [-1]\n",
     "seeds_float.toml": "seeds = [0, 1e308]\n",
+    "seeds_huge.toml": f"seeds = [0, {2**32}]\n",
     "seeds_many.toml": f"seeds = {list(range(validate.MAX_SEEDS + 1))}\n",
     "compare_points_huge.toml": "points = 100000000\n",
     "comparison_points_huge.toml": "comparison_points = 100000000\n",
@@ -152,6 +156,7 @@ CASES = {
         (["--config", "unknown_key.toml"], ["pionts", "unknown key", "seeds"], "config unknown key"),
         (["--config", "seeds_negative.toml"], ["seeds", "-1"], "config count"),
         (["--config", "seeds_float.toml"], ["seeds[1]", "1e+308", "whole number"], "config type"),
+        (["--config", "seeds_huge.toml"], ["seeds", str(2**32), f"0..{validate.MAX_SEED}"], "config count"),
         (["--config", "seeds_many.toml"], ["seeds", f"1..{validate.MAX_SEEDS}"], "config count"),
         (["--config", "compare_points_huge.toml"], ["points", "100000000", "8..3600"], "config count"),
         (["--config", "force_inf.toml"], ["design.load.force_n", "inf"], "config range"),
@@ -181,6 +186,7 @@ CASES = {
         (["--config", "arm_huge.toml"], ["design.load.arm_m", "1000000000.0", "<= 1 m"], "config range"),
         (["--config", "force_inf.toml"], ["design.load.force_n", "inf"], "inf"),
         (["--config", "seeds_negative.toml"], ["seeds", "-1", "0.."], "config count"),
+        (["--config", "seeds_huge.toml"], ["seeds", str(2**32), f"0..{validate.MAX_SEED}"], "config count"),
         (["--config", "comparison_points_huge.toml"], ["comparison_points", "100000000", "36000"],
          "config count"),
         (["--config", "dpi_huge.toml"], ["dpi", "100000", "600"], "config count"),
@@ -431,3 +437,26 @@ def test_a_failed_reproduce_section_is_one_line_with_its_traceback_in_the_record
     assert err.startswith("ankle-design reproduce: error: section broken failed")
     record = json.loads((tmp_path / "records" / "broken.json").read_text())
     assert "deliberate failure" in record["traceback"] and record["traceback"].startswith("Traceback")
+
+
+# --- the same ranges from Python: they live with the data ----------------------------------------
+
+@pytest.mark.parametrize("make, words", [
+    (lambda: LinkLengths.from_mm(280, 104, 235, 1e308), "LinkLengths.rocker_mm = 1e+308: must be > 0 and <= 2000 mm"),
+    (lambda: LinkLengths(0.28, 0.104, 0.235, 2.5), "LinkLengths.rocker_m = 2.5: must be > 0 and <= 2 m"),
+    (lambda: ExternalLoad(arm_m=1e6), "ExternalLoad.arm_m = 1000000.0: must be > 0 and <= 1 m"),
+    (lambda: ExternalLoad(force_n=math.inf), "ExternalLoad.force_n = inf: must be finite"),
+    (lambda: ExternalLoad(force_n=2e4), "ExternalLoad.force_n = 20000.0: must be > 0 and <= 10000 N"),
+    (lambda: ProblemConfig(points=MAX_POINTS + 1), f"ProblemConfig.points = {MAX_POINTS + 1}: expected a whole number in 8..3600"),
+    (lambda: ProblemConfig(upper_mm=1e308), "ProblemConfig.upper_mm = 1e+308"),
+])
+def test_python_api_refuses_the_same_values(make, words):
+    with pytest.raises(DesignError) as exc:
+        make()
+    assert words in str(exc.value)
+
+
+def test_the_largest_valid_values_are_accepted():
+    assert LinkLengths.from_mm(2000, 2000, 2000, 2000).rocker_m == 2.0
+    assert ExternalLoad(force_n=MAX_LOAD_FORCE_N, arm_m=MAX_LOAD_ARM_M).arm_m == 1.0
+    assert ProblemConfig(points=MAX_POINTS).points == 3600
