@@ -44,6 +44,7 @@ from formulation.problem import OBJECTIVES, ProblemConfig
 from . import engine
 from .atomic import write_text
 from .report import jsonable
+from .validate import check_range, finite_float, prepare_out_dir
 
 NLP_SOLVERS = ("ipopt", "ipopt-exchange")
 PAPER_SOLVERS = ("de-paper-printed", "de-paper-intended")
@@ -144,11 +145,12 @@ class RobustnessConfig:
                 raise ValueError(f"{o}.{name} = {v!r}: expected a finite number >= 0")
         if not isinstance(self.design, Design):
             raise ValueError(f"{o}.design = {self.design!r}: expected a Design")
-        engine.Executor(jobs=self.jobs or 1, scheduler=self.scheduler)  # validates both
+        engine.Executor(jobs=1 if self.jobs is None else self.jobs, scheduler=self.scheduler)  # validates both
 
     @property
     def executor(self) -> engine.Executor:
-        return engine.Executor(jobs=self.jobs or engine.default_jobs(), scheduler=self.scheduler)
+        return engine.Executor(jobs=engine.default_jobs() if self.jobs is None else self.jobs,
+                               scheduler=self.scheduler)
 
     def k(self, solver: str) -> int:
         return self.starts if solver in NLP_SOLVERS else (self.de_starts or self.starts)
@@ -610,12 +612,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     arg("--de-starts", type=int, default=None, help="DE seeds per row (default: --starts)")
     arg("--seed", type=int, default=None, help=f"seed of the start generators, first DE seed (default: {d.seed})")
     arg("--points", type=int, default=None, help=f"crank-grid points of every variant (default: {Variant().points})")
-    arg("--target-range-deg", type=float, nargs="+", default=None, metavar="DEG",
+    arg("--target-range-deg", type=finite_float, nargs="+", default=None, metavar="DEG",
         help="one variant per target swing, the other settings as the first variant's (default: 80)")
     where = parser.add_mutually_exclusive_group()
     where.add_argument("--jobs", type=int, default=None, help="local processes (default: the number of cores)")
     where.add_argument("--scheduler", default=None, metavar="ADDRESS",
                        help="a Dask scheduler, e.g. tcp://host:8786 (needs the 'cluster' extra)")
+    arg("--scheduler-timeout", type=finite_float, default=10.0, metavar="S",
+        help="seconds to wait for the Dask scheduler to answer (default: %(default)s)")
     arg("--out", metavar="DIR", default="results/robustness",
         help="output directory; records in DIR/records/ (default: %(default)s)")
     arg("--no-progress", action="store_true", help="no progress bar on stderr")
@@ -650,7 +654,10 @@ JSON_ROW_KEYS = ("objective", "solver", "variant", "generator", "unit", "starts"
 
 def run(args) -> int:
     config = config_from_args(args)
-    out = Path(args.out)
+    if config.scheduler is not None:  # unreachable: one line before anything is written
+        check_range("--scheduler-timeout", args.scheduler_timeout, 0.0, 3600.0, "s", lo_open=True)
+        engine.connect(config.scheduler, args.scheduler_timeout).close()
+    out = prepare_out_dir(args.out, "--out")
     t0 = time.perf_counter()
     outcome = run_study(config, out, progress=not args.no_progress)
     wall = time.perf_counter() - t0

@@ -48,6 +48,9 @@ CONFIGS = {
     "dpi_huge.toml": "dpi = 100000\n",
     "out_under_file.toml": 'out_dir = "afile/x"\n',
     "not_utf8.toml": b"points = \xff\xfe\n",
+    "robust_bad_type.toml": 'starts = "many"\n',
+    "robust_variant_1e308.toml": "[[variants]]\ntarget_range_deg = 1e308\n",
+    "robust_variant_unknown.toml": "[[variants]]\npionts = 36\n",
 }
 
 # (argv after the command, words the stderr line must contain, category). Relative paths
@@ -166,6 +169,38 @@ CASES = {
         # the output directory is checked last, but a bad option still wins over a good --out
         (["--seeds", "0", "--out", "fresh"], ["--seeds = 0"], "absurd count"),
     ],
+    "robustness": [
+        (["--starts"], ["--starts", "expected one argument"], "missing value"),
+        (["--target-range-deg"], ["--target-range-deg", "expected at least one argument"], "missing value"),
+        (["--seed", "1", "2"], ["unrecognized arguments: 2"], "extra value"),
+        (["--starts", "100000000"], ["starts = 100000000", "1..100000"], "absurd count"),
+        (["--starts", "0"], ["starts = 0", "1..100000"], "absurd count"),
+        (["--de-starts", "-1"], ["de_starts = -1", "1..100000"], "absurd count"),
+        (["--points", "100000000"], ["points = 100000000", "8..3600"], "absurd count"),
+        (["--jobs", "0"], ["--jobs = 0", "1..256"], "absurd count"),
+        (["--jobs", "100000"], ["--jobs = 100000", "1..256"], "absurd count"),
+        (["--seed", "-1"], ["seed = -1", "0..4294967295"], "absurd count"),
+        (["--target-range-deg", "1e308"], ["target_range_deg = 1e+308", "(0, 180]"], "1e308"),
+        (["--target-range-deg", "0"], ["target_range_deg = 0.0", "(0, 180]"], "zero length"),
+        (["--target-range-deg", "80", "80"], ["names repeat"], "inconsistent"),
+        (["--solvers", "simplex"], ["--solvers", "'simplex'"], "wrong type"),
+        (["--generators", "grid"], ["--generators", "'grid'"], "wrong type"),
+        (["--jobs", "2", "--scheduler", "tcp://127.0.0.1:9"], ["not allowed with argument"], "inconsistent"),
+        (["--scheduler", "tcp://127.0.0.1:9", "--scheduler-timeout", "1"],
+         ["--scheduler = 'tcp://127.0.0.1:9'", "cannot reach", "within 1 s"], "scheduler unreachable"),
+        (["--scheduler", "tcp://127.0.0.1:9", "--scheduler-timeout", "0"],
+         ["--scheduler-timeout = 0.0 s", "(0, 3600] s"], "absurd count"),
+        (["--out", "afile"], ["--out = 'afile'", "not a directory"], "out file"),
+        (["--out", "afile/x"], ["--out = 'afile/x'", "parent 'afile'"], "out under file"),
+        (["--out", "/proc/x"], ["--out = '/proc/x'", "cannot create"], "out uncreatable"),
+        (["--config", "bad_type.toml"], ["points", "unknown key"], "config unknown key"),
+        (["--config", "robust_bad_type.toml"], ["starts", "'many'", "whole number"], "config type"),
+        (["--config", "robust_variant_1e308.toml"], ["variants[0]", "target_range_deg = 1e+308"], "1e308"),
+        (["--config", "robust_variant_unknown.toml"], ["variants[0].pionts", "unknown key"], "config unknown key"),
+        (["--config", "arm_huge.toml"], ["design.load.arm_m", "<= 1 m"], "config range"),
+        (["--config", "adir"], ["'adir'", "is a directory"], "config directory"),
+        (["--config", "/proc/self/mem"], ["'/proc/self/mem'", "cannot be read"], "config unreadable"),
+    ],
     "reproduce": [
         (["--points"], ["--points", "expected one argument"], "missing value"),
         (["--only"], ["--only", "expected at least one argument"], "missing value"),
@@ -262,15 +297,16 @@ def test_bad_input_is_refused_in_one_line(command, argv, words, workdir, capsys,
     _check_refused(command, argv, words, workdir, capsys, assert_cli_error)
 
 
-@pytest.mark.parametrize("command, option, nargs", _float_options(),
-                         ids=[f"{c}:{o}" for c, o, _ in _float_options()])
-@pytest.mark.parametrize("value", ["nan", "inf", "-inf", "NaN", "-Infinity"])
+# "--opt=-inf" for a one-value option: argparse would read a bare "-inf" as an option name.
+# An option of two values cannot take "-inf" at all (argparse: "expected 2 arguments",
+# naming the option), so those pairs are not generated.
+NON_FINITE = [pytest.param(c, o, n, v, id=f"{c}:{o}:{v}") for c, o, n in _float_options()
+              for v in ("nan", "inf", "-inf", "NaN", "-Infinity") if n == 1 or not v.startswith("-")]
+
+
+@pytest.mark.parametrize("command, option, nargs, value", NON_FINITE)
 def test_every_float_option_refuses_non_finite_values(command, option, nargs, value, workdir, capsys,
                                                       assert_cli_error):
-    # "--opt=-inf": argparse would read a bare "-inf" as an option name. An option of two
-    # values cannot take "-inf" at all (argparse: "expected 2 arguments", naming the option).
-    if nargs > 1 and value.startswith("-"):
-        pytest.skip("argparse reads a bare -inf as an option")
     argv = [f"{option}={value}"] if nargs == 1 else [option, *([value] * nargs)]
     _check_refused(command, argv, [f"argument {option}", repr(value), "finite"], workdir, capsys,
                    assert_cli_error)

@@ -130,3 +130,11 @@ def test_an_unreachable_scheduler_is_one_clear_error(tmp_path):
 def test_executor_settings_are_validated(kwargs, match):
     with pytest.raises(ValueError, match=match):
         engine.Executor(**kwargs)
+
+
+def test_dask_not_installed_is_one_clear_error(monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed -> ImportError
+    with pytest.raises(engine.ExecutorError, match=r"Dask distributed is not installed .*\[cluster\]"):
+        engine.connect("tcp://127.0.0.1:8786")
