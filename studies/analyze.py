@@ -56,9 +56,14 @@ def _round_list(a, nd=6):
     return [round(float(v), nd) for v in np.asarray(a)]
 
 
-def run(args) -> int:
+def prepare(args) -> Design:
+    """Every check of the input: the design."""
     check_count("--points", args.points, 4, MAX_ANALYZE_POINTS, "crank angles over one turn")
-    result = analyze(design_from_args(args), points=args.points)
+    return design_from_args(args)
+
+
+def execute(args, design: Design) -> int:
+    result = analyze(design, points=args.points)
     summary = result.summary()
     if args.json:
         summary["cycle"] = {

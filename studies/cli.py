@@ -1,5 +1,6 @@
 """The `ankle-design` command line: one table of subcommands, each a module with
-``add_arguments(parser)`` and ``run(args) -> exit code``.
+``add_arguments(parser)``, ``prepare(args)`` (every check of the input, and the output
+directory; raises ValueError for bad input) and ``execute(args, prepared) -> exit code``.
 
 Exit codes: 0 done, 1 the study ran but reports a failure (e.g. an optimizer that did not
 converge), 2 bad input (a one-line message on stderr, no traceback).
@@ -20,9 +21,6 @@ import sys
 import tempfile
 import traceback
 
-from formulation.design import DesignError
-
-from .validate import UsageError
 
 SUBCOMMANDS = {
     "analyze": ("studies.analyze", "evaluate one design over the crank cycle"),
@@ -67,11 +65,19 @@ def _parse(parser: argparse.ArgumentParser, argv):
 def main(argv=None) -> int:
     parser = build_parser()
     args = _parse(parser, argv)
+    module = importlib.import_module(args._module)
     try:
-        return importlib.import_module(args._module).run(args)
-    except (DesignError, UsageError, ValueError) as exc:
+        prepared = module.prepare(args)
+    except ValueError as exc:  # DesignError, ConfigError, UsageError, a config's own check
         print(f"ankle-design {args.command}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(f"ankle-design {args.command}: interrupted", file=sys.stderr)
+        return 130
+    try:
+        # past prepare() the input is valid: whatever raises now is a failure (exit 1),
+        # even a ValueError from deep inside, never "bad input"
+        return module.execute(args, prepared)
     except KeyboardInterrupt:
         print(f"ankle-design {args.command}: interrupted", file=sys.stderr)
         return 130

@@ -43,9 +43,8 @@ import math
 import statistics
 import sys
 import time
-import traceback
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -53,7 +52,9 @@ import numpy as np
 from formulation.design import Design, LinkLengths
 from formulation.problem import MAX_POINTS, OBJECTIVES, ProblemConfig
 
+from . import engine
 from .atomic import write_text
+from .provenance import versions
 from .report import jsonable
 from .validate import (MAX_SEED, MAX_SEEDS, MAX_STARTS, check_count, check_range, finite_float,
                        prepare_out_dir)
@@ -66,10 +67,9 @@ PAPER_LENGTHS_MM = tuple(LinkLengths.paper().as_mm())
 UNITS = {"paper": "deg", "transmission": "deg", "torque": "N m", "compact": "mm"}
 AGREE_RTOL = 1e-3  # DE and IPOPT "agree" when their best objectives are this close (relative)
 BETTER_RTOL = 1e-6  # a difference beyond this (relative) is reported as one solver being better
-RECORDS_DIR = "records"
+RECORDS_DIR = engine.RECORDS_DIR
 MAX_DE_MAXITER = 100_000  # DE generations; with the default tol DE stops after a few hundred
 MAX_DE_POPSIZE = 100  # scipy's popsize: individuals = popsize * 4 lengths
-MAX_JOBS = len(OBJECTIVES)  # one process per objective
 
 
 @dataclass(frozen=True)
@@ -79,9 +79,11 @@ class CompareConfig:
     Valid: 1..``MAX_SEEDS`` (100) distinct ``seeds`` in 0..2**32 - 1; ``points`` in 8..3600
     (formulation.problem.MAX_POINTS, the NLP grid: about 12 s and 0.9 GB to build);
     ``ipopt_starts`` in 1..100; ``de_maxiter`` in 1..100 000; ``de_popsize`` in 5..100;
-    ``de_tol`` in [0, 1]; ``jobs`` in 1..4 (one process per objective). Each count is
-    bounded, not their product: the run grows with seeds x objectives x starts x points
-    (README, "Limits").
+    ``de_tol`` in [0, 1]. Each count is bounded, not their product: the run grows with
+    seeds x objectives x starts x points (README, "Limits"). ``design`` is the device (the
+    TOML file's ``[design]`` table). ``jobs`` (local processes, default the number of cores)
+    and ``scheduler`` (a Dask scheduler's address) say where the cases run
+    (:mod:`studies.engine`) and change no record.
     """
 
     seeds: tuple[int, ...] = tuple(range(10))
@@ -95,7 +97,9 @@ class CompareConfig:
     paper_readings: bool = True
     band_reference: bool = True
     exchange: bool = True  # also the constraint-exchange IPOPT solver, same starts
-    jobs: int = 1
+    design: Design = field(default_factory=Design)
+    jobs: int | None = None  # None: the number of cores
+    scheduler: str | None = None
 
     def __post_init__(self):
         o = type(self).__name__
@@ -107,8 +111,7 @@ class CompareConfig:
         if not self.objectives or any(ob not in OBJECTIVES for ob in self.objectives):
             raise ValueError(f"{o}.objectives = {self.objectives!r}: expected some of {OBJECTIVES}")
         for name, lo, hi in (("points", 8, MAX_POINTS), ("ipopt_starts", 1, MAX_STARTS),
-                             ("de_maxiter", 1, MAX_DE_MAXITER), ("de_popsize", 5, MAX_DE_POPSIZE),
-                             ("jobs", 1, MAX_JOBS)):
+                             ("de_maxiter", 1, MAX_DE_MAXITER), ("de_popsize", 5, MAX_DE_POPSIZE)):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
                 raise ValueError(f"{o}.{name} = {v!r}: expected a whole number in {lo}..{hi}")
@@ -117,19 +120,27 @@ class CompareConfig:
             raise ValueError(f"{o}.de_tol = {self.de_tol!r}: expected a finite number in [0, 1]")
         if self.ground_mm is not None:
             ProblemConfig(ground_mm=self.ground_mm)  # raises naming ground_mm when out of the box
+        if not isinstance(self.design, Design):
+            raise ValueError(f"{o}.design = {self.design!r}: expected a Design")
+        engine.Executor(jobs=1 if self.jobs is None else self.jobs, scheduler=self.scheduler)  # validates both
+
+    @property
+    def executor(self) -> engine.Executor:
+        return engine.Executor(jobs=engine.default_jobs() if self.jobs is None else self.jobs,
+                               scheduler=self.scheduler)
 
     def problem(self, objective: str) -> ProblemConfig:
         return ProblemConfig(objective=objective, points=self.points, ground_mm=self.ground_mm)
 
-    def key(self, design: Design) -> str:
-        """What a record depends on: these settings (not ``seeds``/``objectives``/``jobs``,
-        which only pick cases) and the device data. A rerun reuses a record only when its key
-        matches."""
-        d = dataclasses.asdict(self)
-        for k in ("seeds", "objectives", "jobs"):
-            d.pop(k)
-        d["design"] = jsonable(dataclasses.asdict(design))
-        return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
+
+def settings_key(config: CompareConfig) -> str:
+    """What a record depends on: the settings (not ``seeds``/``objectives``, which only pick
+    cases, nor ``jobs``/``scheduler``, which say where they run) and the device data. A
+    rerun reuses a record only when its key matches (and the code is the same)."""
+    d = dataclasses.asdict(config)
+    for k in ("seeds", "objectives", "jobs", "scheduler"):
+        d.pop(k)
+    return hashlib.sha256(json.dumps(jsonable(d), sort_keys=True).encode()).hexdigest()[:16]
 
 
 @dataclass(frozen=True)
@@ -160,27 +171,7 @@ def plan(config: CompareConfig) -> list[Case]:
     return cases
 
 
-# --- run -------------------------------------------------------------------------------------------
-
-def _versions() -> dict:
-    import importlib.metadata
-    import platform
-
-    out = {"python": platform.python_version()}
-    for dist in ("ankle-rehab-design", "numpy", "scipy", "casadi"):
-        try:
-            out[dist] = importlib.metadata.version(dist)
-        except importlib.metadata.PackageNotFoundError:
-            out[dist] = None
-    return out
-
-
-def _result_dict(result) -> dict:
-    d = result.to_dict()
-    extra = {k: v for k, v in d.get("extra", {}).items() if k not in ("lam_g", "lam_x")}
-    d["extra"] = extra
-    return d
-
+# --- run: one case on the study engine ----------------------------------------------------------------
 
 class _Solvers:
     """IPOPT solvers built once per problem structure, within one process."""
@@ -202,13 +193,13 @@ class _Solvers:
         return self._built[slot]
 
 
-def solve_case(case: Case, config: CompareConfig, design: Design, solvers: _Solvers):
+def solve_result(case: Case, config: CompareConfig, solvers: _Solvers):
     """The DesignResult of one case (never raises for a failed solve)."""
     from solvers import de
     from solvers.multistart import best_of_starts
     from solvers.verify import verify
 
-    problem = config.problem(case.objective)
+    problem, design = config.problem(case.objective), config.design
     if case.solver == SOLVER_IPOPT:
         return best_of_starts(solvers.get(problem), problem, design, seed=case.seed,
                               n_starts=config.ipopt_starts)
@@ -240,83 +231,21 @@ def solve_case(case: Case, config: CompareConfig, design: Design, solvers: _Solv
     raise ValueError(f"case.solver = {case.solver!r}: expected one of {SOLVER_ORDER}")
 
 
-def run_case(case: Case, config: CompareConfig, design: Design, solvers: _Solvers, out_dir: Path) -> dict:
-    """Solve one case and write its record; an exception becomes an ``error`` record with
-    the exception in ``error`` and its ``traceback``."""
-    t0 = time.perf_counter()
-    try:
-        result = solve_case(case, config, design, solvers)
-        body = {"status": "ok", "error": None, "traceback": None, "result": _result_dict(result)}
-    except Exception as exc:  # a crashed case is data for the report, not the end of the study
-        body = {"status": "error", "error": f"{type(exc).__name__}: {exc}",
-                "traceback": traceback.format_exc(), "result": None}
-    problem = config.problem(case.objective)
-    record = {
-        "case": dataclasses.asdict(case), "name": case.name, **body,
-        "case_wall_time_s": time.perf_counter() - t0,
-        "ipopt_build_time_s": solvers.build_time_s.get(problem.structure_key()),
-        "config_key": config.key(design), "config": dataclasses.asdict(config),
-        "design": dataclasses.asdict(design),
-        "problem": dataclasses.asdict(problem), "versions": _versions(),
-    }
-    write_text(out_dir / RECORDS_DIR / f"{case.name}.json",
-               json.dumps(jsonable(record), indent=1, allow_nan=False) + "\n")
-    return record
+def solve_case(case: Case, config: CompareConfig, cache: dict) -> dict:
+    """The study engine's entry (:mod:`studies.engine`): one case's DesignResult, JSON-ready
+    (without IPOPT's multipliers), and the one-off build time of the IPOPT solver it used.
+    The solvers live in ``cache``: built once per structure and worker process."""
+    solvers = cache.setdefault("solvers", _Solvers())
+    d = solve_result(case, config, solvers).to_dict()
+    d["extra"] = {k: v for k, v in d.get("extra", {}).items() if k not in ("lam_g", "lam_x")}
+    d["ipopt_build_time_s"] = solvers.build_time_s.get(config.problem(case.objective).structure_key())
+    return d
 
 
-def load_record(path: Path) -> dict | None:
-    """A record, or None when missing or unreadable (an interrupted write leaves none)."""
-    try:
-        return json.loads(path.read_text())
-    except (OSError, ValueError):
-        return None
+def run_study(config: CompareConfig, out_dir, progress: bool = False) -> engine.Outcome:
+    """Run every unfinished case on ``config.executor`` (records in ``out_dir/records``)."""
+    return engine.run(__name__, config, out_dir, config.executor, progress=progress)
 
-
-def _is_done(record: dict | None, key: str) -> bool:
-    return bool(record) and record.get("status") == "ok" and record.get("config_key") == key
-
-
-def _run_group(args) -> list[dict]:
-    cases, config, design, out_dir = args
-    solvers = _Solvers()
-    return [run_case(c, config, design, solvers, Path(out_dir)) for c in cases]
-
-
-def run_study(config: CompareConfig, design: Design | None, out_dir, progress: bool = False) -> dict:
-    """Run every unfinished case; returns {"records": [...], "skipped": n, "ran": n}."""
-    design = design or Design()
-    out_dir = Path(out_dir)
-    (out_dir / RECORDS_DIR).mkdir(parents=True, exist_ok=True)
-    cases = plan(config)
-    key = config.key(design)
-    done, todo = {}, []
-    for c in cases:
-        rec = load_record(out_dir / RECORDS_DIR / f"{c.name}.json")
-        if _is_done(rec, key):
-            done[c.name] = rec
-        else:
-            todo.append(c)
-    groups = {}
-    for c in todo:
-        groups.setdefault(c.objective, []).append(c)
-    fresh = []
-    if config.jobs > 1 and len(groups) > 1:
-        import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor
-
-        ctx = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=min(config.jobs, len(groups)), mp_context=ctx) as pool:
-            for recs in pool.map(_run_group, [(g, config, design, str(out_dir)) for g in groups.values()]):
-                fresh.extend(recs)
-    else:
-        solvers = _Solvers()
-        for i, c in enumerate(todo):
-            if progress:
-                print(f"compare: [{i + 1}/{len(todo)}] {c.name}", file=sys.stderr, flush=True)
-            fresh.append(run_case(c, config, design, solvers, out_dir))
-    by_name = {**done, **{r["name"]: r for r in fresh}}
-    return {"records": [by_name[c.name] for c in cases if c.name in by_name],
-            "skipped": len(done), "ran": len(fresh)}
 
 
 # --- records -> report (pure) ----------------------------------------------------------------------
@@ -629,7 +558,7 @@ def write_outputs(records, config: CompareConfig, out_dir, dpi: int = 150) -> di
     figures.plot_designs(design_panels(summary), out_dir / "designs", dpi=dpi)
     _objective_time_figure(records, config, out_dir / "objective_vs_time", dpi)
     summary = {"tool": "ankle-design compare", **summary, "config": dataclasses.asdict(config),
-               "versions": _versions(),
+               "versions": versions(),
                "files": [*files, "designs.png", "designs.pdf", "objective_vs_time.png",
                          "objective_vs_time.pdf", "summary.json"]}
     write_text(out_dir / "summary.json", json.dumps(jsonable(summary), indent=2, allow_nan=False) + "\n")
@@ -651,10 +580,10 @@ def reproduce_section(ctx) -> None:
     config = CompareConfig(seeds=tuple(ctx.config.active_seeds), points=ctx.config.grid_points,
                            ipopt_starts=2 if quick else 4, de_maxiter=1000 if quick else 3000,
                            de_tol=1e-6 if quick else 1e-8, de_popsize=10 if quick else 15,
-                           jobs=1 if quick else 2)
+                           design=ctx.config.design, jobs=1 if quick else 2)
     data_dir = ctx.data_path("nlp_vs_de/records").parent
-    outcome = run_study(config, ctx.config.design, data_dir)
-    records = outcome["records"]
+    outcome = run_study(config, data_dir)
+    records = outcome.records
     summary = aggregate(records, config)
     ctx.paragraph(f"{_scale_note(config).capitalize()}. Findings:")
     ctx.bullets(f + "." for f in summary["findings"])
@@ -677,7 +606,7 @@ def reproduce_section(ctx) -> None:
     ctx.summary.update({"headline": summary["headline"], "findings": summary["findings"],
                         "scale": summary["scale"], "errors": summary["errors"],
                         "seeds": list(config.seeds), "points": config.points,
-                        "cases_run": outcome["ran"], "cases_reused": outcome["skipped"]})
+                        "cases_run": outcome.ran, "cases_reused": outcome.reused})
 
 
 # --- command line -----------------------------------------------------------------------------------
@@ -711,34 +640,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help=f"DE relative tolerance, in [0, 1] (default: {d.de_tol:g})")
     arg("--no-paper-readings", action="store_true",
         help="leave out the paper's DE (printed and intended pseudo-objective)")
-    arg("--jobs", type=int, default=None,
-        help=f"processes, one objective each, 1..{MAX_JOBS} (default: {d.jobs})")
-    arg("--no-progress", action="store_true", help="no per-case lines on stderr")
-
-
-def load_settings(path) -> tuple[CompareConfig, Design]:
-    """CompareConfig and Design from a TOML file (defaults without one); errors name the key."""
-    from .config import ConfigError, from_table, load_toml
-
-    if path is None:
-        return CompareConfig(), Design()
-    table = dict(load_toml(path))
-    try:
-        design = from_table(Design, table.pop("design", {}), prefix="design")
-        return from_table(CompareConfig, table), design
-    except ConfigError as exc:
-        raise ConfigError(f"config file {str(path)!r}: {exc}") from None
+    engine.add_executor_arguments(parser)
+    arg("--no-progress", action="store_true", help="no progress bar on stderr")
 
 
 def config_from_args(args) -> CompareConfig:
-    return settings_from_args(args)[0]
+    """CompareConfig from the --config file (its keys at the top level, the device in a
+    [design] table), then the options given."""
+    from .config import load_config
 
-
-def settings_from_args(args) -> tuple[CompareConfig, Design]:
-    base, design = load_settings(getattr(args, "config", None))
+    base = load_config(CompareConfig, getattr(args, "config", None))
     given = {}
     for opt, lo, hi in (("seeds", 1, MAX_SEEDS), ("points", 8, MAX_POINTS), ("starts", 1, MAX_STARTS),
-                        ("de_maxiter", 1, MAX_DE_MAXITER), ("jobs", 1, MAX_JOBS)):
+                        ("de_maxiter", 1, MAX_DE_MAXITER)):
         if getattr(args, opt) is not None:
             check_count(f"--{opt.replace('_', '-')}", getattr(args, opt), lo, hi)
     if args.de_tol is not None:
@@ -754,26 +668,32 @@ def settings_from_args(args) -> tuple[CompareConfig, Design]:
         except (ValueError, argparse.ArgumentTypeError):
             raise ValueError(f"--ground-mm = {args.ground_mm!r}: expected a finite length in mm or 'free'") from None
     for opt, name in (("points", "points"), ("starts", "ipopt_starts"), ("de_maxiter", "de_maxiter"),
-                      ("de_tol", "de_tol"), ("jobs", "jobs")):
+                      ("de_tol", "de_tol"), ("jobs", "jobs"), ("scheduler", "scheduler")):
         if getattr(args, opt) is not None:
             given[name] = getattr(args, opt)
     if args.no_paper_readings:
         given["paper_readings"] = False
-    return dataclasses.replace(base, **given), design
+    return dataclasses.replace(base, **given)
 
 
-def run(args) -> int:
-    """The CLI: run the study (resuming), write the outputs, print the findings."""
-    config, design = settings_from_args(args)
-    out = prepare_out_dir(args.out, "--out")  # after every other check: bad input writes nothing
+def prepare(args):
+    """Every check of the input, then the output directory: (config, out)."""
+    config = config_from_args(args)
+    engine.check_scheduler(args)
+    return config, prepare_out_dir(args.out, "--out")  # after every other check: bad input writes nothing
+
+
+def execute(args, prepared) -> int:
+    """Run the study (resuming), write the outputs, print the findings."""
+    config, out = prepared
     t0 = time.perf_counter()
-    outcome = run_study(config, design, out, progress=not args.no_progress)
-    summary = write_outputs(outcome["records"], config, out)
-    print(f"compare: {len(outcome['records'])} cases ({outcome['ran']} run, {outcome['skipped']} reused) "
-          f"in {time.perf_counter() - t0:.1f} s -> {out}/")
+    outcome = run_study(config, out, progress=not args.no_progress)
+    summary = write_outputs(outcome.records, config, out)
+    print(f"compare: {len(outcome.records)} cases ({outcome.ran} run, {outcome.reused} reused) on "
+          f"{config.executor.describe()} in {time.perf_counter() - t0:.1f} s -> {out}/")
     print(f"  scale: {summary['scale']}")
     for f in summary["findings"]:
-        print(f"  {f}")
+        print(f"  - {f}")
     print(f"  table {out / 'nlp_vs_de.tex'}, CSV {out / 'cases.csv'}, figures {out / 'designs.pdf'}, "
           f"{out / 'objective_vs_time.pdf'}, summary {out / 'summary.json'}")
     if summary["errors"]:

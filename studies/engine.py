@@ -109,6 +109,30 @@ def connect(scheduler: str, timeout_s: float = 10.0):
                             f"within {timeout_s:g} s ({reason})") from None
 
 
+def add_executor_arguments(parser) -> None:
+    """``--jobs K`` or ``--scheduler ADDRESS`` (one of them), and ``--scheduler-timeout``."""
+    from .validate import finite_float
+
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument("--jobs", type=int, default=None,
+                       help="local processes, 1..256 (default: the number of cores)")
+    where.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                       help="run the cases on a Dask cluster, e.g. tcp://host:8786 (needs the 'cluster' extra: "
+                       "pip install 'ankle-rehab-design[cluster]')")
+    parser.add_argument("--scheduler-timeout", type=finite_float, default=10.0, metavar="S",
+                        help="seconds to wait for the Dask scheduler to answer (default: %(default)s)")
+
+
+def check_scheduler(args) -> None:
+    """With ``--scheduler``: connect once, so that an unreachable scheduler or a missing Dask
+    is one line before anything is written."""
+    from .validate import check_range
+
+    if getattr(args, "scheduler", None) is not None:
+        check_range("--scheduler-timeout", args.scheduler_timeout, 0.0, 3600.0, "s", lo_open=True)
+        connect(args.scheduler, args.scheduler_timeout).close()
+
+
 # --- one case ------------------------------------------------------------------------------------
 
 def execute_case(study: str, case, config) -> dict:
@@ -148,12 +172,17 @@ def is_finished(record: dict | None, case, settings: str, code: str) -> bool:
             and record.get("settings_key") == settings and record.get("code_version") == code)
 
 
+def _volatile(key: str) -> bool:
+    return key in VOLATILE_FIELDS or key.endswith("_time_s")
+
+
 def comparable(record: dict) -> dict:
-    """The record without the fields that differ between runs of the same case: its wall
-    times (the record's and the result's), the versions and the worker's process id."""
-    out = {k: v for k, v in record.items() if k not in VOLATILE_FIELDS}
+    """The record without the fields that differ between runs of the same case: its times
+    (every ``*_time_s``, the record's and the result's), the versions and the worker's
+    process id."""
+    out = {k: v for k, v in record.items() if not _volatile(k)}
     if isinstance(out.get("result"), dict):
-        out["result"] = {k: v for k, v in out["result"].items() if k not in VOLATILE_FIELDS}
+        out["result"] = {k: v for k, v in out["result"].items() if not _volatile(k)}
     return out
 
 

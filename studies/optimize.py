@@ -152,8 +152,13 @@ def solve(config: OptimizeConfig):
     return de.solve_de(problem, design, seed=config.seed)
 
 
-def run(args) -> int:
-    result = solve(config_from_args(args))
+def prepare(args) -> OptimizeConfig:
+    """Every check of the input: the configuration."""
+    return config_from_args(args)
+
+
+def execute(args, config: OptimizeConfig) -> int:
+    result = solve(config)
     if args.json:
         d = result.to_dict()
         d.pop("extra", None)

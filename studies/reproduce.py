@@ -810,12 +810,17 @@ def config_from_args(args) -> ReproduceConfig:
     return dataclasses.replace(config, **changes) if changes else config
 
 
-def run(args) -> int:
+def prepare(args) -> ReproduceConfig:
+    """Every check of the input, then the output directory: the configuration."""
     config = config_from_args(args)
     plan(args.only)  # unknown section names are errors before anything is written
     with naming("design.lengths"):
         require_crank_rocker(config.design.lengths)
     prepare_out_dir(config.out_dir, "--out" if args.out is not None else "out_dir")
+    return config
+
+
+def execute(args, config: ReproduceConfig) -> int:
     summary = reproduce(config, only=args.only, progress=not args.no_progress, resume=not args.fresh)
     out = Path(config.out_dir)
     card = summary["scorecard"][-1] if summary["scorecard"] else None

@@ -44,7 +44,7 @@ from formulation.problem import OBJECTIVES, ProblemConfig
 from . import engine
 from .atomic import write_text
 from .report import jsonable
-from .validate import check_range, finite_float, prepare_out_dir
+from .validate import finite_float, prepare_out_dir
 
 NLP_SOLVERS = ("ipopt", "ipopt-exchange")
 PAPER_SOLVERS = ("de-paper-printed", "de-paper-intended")
@@ -614,12 +614,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     arg("--points", type=int, default=None, help=f"crank-grid points of every variant (default: {Variant().points})")
     arg("--target-range-deg", type=finite_float, nargs="+", default=None, metavar="DEG",
         help="one variant per target swing, the other settings as the first variant's (default: 80)")
-    where = parser.add_mutually_exclusive_group()
-    where.add_argument("--jobs", type=int, default=None, help="local processes (default: the number of cores)")
-    where.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                       help="a Dask scheduler, e.g. tcp://host:8786 (needs the 'cluster' extra)")
-    arg("--scheduler-timeout", type=finite_float, default=10.0, metavar="S",
-        help="seconds to wait for the Dask scheduler to answer (default: %(default)s)")
+    engine.add_executor_arguments(parser)
     arg("--out", metavar="DIR", default="results/robustness",
         help="output directory; records in DIR/records/ (default: %(default)s)")
     arg("--no-progress", action="store_true", help="no progress bar on stderr")
@@ -652,12 +647,15 @@ JSON_ROW_KEYS = ("objective", "solver", "variant", "generator", "unit", "starts"
                  "median_nit", "median_wall_time_s", "p90_wall_time_s")
 
 
-def run(args) -> int:
+def prepare(args):
+    """Every check of the input, then the output directory: (config, out)."""
     config = config_from_args(args)
-    if config.scheduler is not None:  # unreachable: one line before anything is written
-        check_range("--scheduler-timeout", args.scheduler_timeout, 0.0, 3600.0, "s", lo_open=True)
-        engine.connect(config.scheduler, args.scheduler_timeout).close()
-    out = prepare_out_dir(args.out, "--out")
+    engine.check_scheduler(args)
+    return config, prepare_out_dir(args.out, "--out")
+
+
+def execute(args, prepared) -> int:
+    config, out = prepared
     t0 = time.perf_counter()
     outcome = run_study(config, out, progress=not args.no_progress)
     wall = time.perf_counter() - t0

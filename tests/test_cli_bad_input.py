@@ -141,7 +141,10 @@ CASES = {
         (["--starts", "100000000"], ["--starts = 100000000", "1..100"], "absurd count"),
         (["--points", "100000000"], ["--points = 100000000", "8..3600"], "absurd count"),
         (["--de-maxiter", "0"], ["--de-maxiter = 0", "1..100000"], "absurd count"),
-        (["--jobs", "1000"], ["--jobs = 1000", "1..4"], "absurd count"),
+        (["--jobs", "1000"], ["--jobs = 1000", "1..256"], "absurd count"),
+        (["--jobs", "1", "--scheduler", "tcp://127.0.0.1:9"], ["not allowed with argument"], "inconsistent"),
+        (["--scheduler", "tcp://127.0.0.1:9", "--scheduler-timeout", "1"],
+         ["--scheduler = 'tcp://127.0.0.1:9'", "cannot reach"], "scheduler unreachable"),
         (["--de-tol=2"], ["--de-tol = 2.0", "[0, 1]"], "absurd count"),
         (["--de-tol=1e308"], ["--de-tol = 1e+308", "[0, 1]"], "1e308"),
         (["--ground-mm", "nan"], ["--ground-mm = 'nan'", "finite length"], "nan"),
@@ -400,6 +403,10 @@ def _boom(*args, **kwargs):
     raise RuntimeError("deliberate failure\nover two lines")
 
 
+def _value_boom(*args, **kwargs):
+    raise ValueError("deliberate failure\nover two lines")
+
+
 def _check_internal_error(code, out, err, command):
     assert code == 1
     assert "Traceback" not in err
@@ -434,7 +441,7 @@ def test_unexpected_exception_in_a_compare_case_is_in_its_record(tmp_path, monke
     monkeypatch.setattr(solvers.de, "solve_de", _boom)
     out_dir = tmp_path / "out"
     code = main(["compare", "--seeds", "1", "--objectives", "compact", "--points", "36", "--starts", "1",
-                 "--no-paper-readings", "--out", str(out_dir), "--no-progress"])
+                 "--no-paper-readings", "--out", str(out_dir), "--no-progress", "--jobs", "1"])  # the patch is in this process
     _, err = capsys.readouterr()
     assert code == 1
     assert "Traceback" not in err and err.count("\n") == 1, err
@@ -496,3 +503,22 @@ def test_the_largest_valid_values_are_accepted():
     assert LinkLengths.from_mm(2000, 2000, 2000, 2000).rocker_m == 2.0
     assert ExternalLoad(force_n=MAX_LOAD_FORCE_N, arm_m=MAX_LOAD_ARM_M).arm_m == 1.0
     assert ProblemConfig(points=MAX_POINTS).points == 3600
+
+
+@pytest.mark.parametrize("command, target, argv", [
+    ("analyze", "studies.analyze.analyze", ["--points", "36"]),
+    ("robustness", "studies.robustness.write_outputs", ["--objectives", "compact", "--solvers", "ipopt",
+                                                        "--starts", "1", "--points", "36", "--jobs", "1"]),
+])
+def test_a_value_error_from_inside_a_valid_run_is_a_failure_not_bad_input(command, target, argv, tmp_path,
+                                                                           monkeypatch, capsys):
+    """Exit 2 promises the input was wrong: once prepare() accepted it, a ValueError from deep
+    inside (numpy, a solver) is exit 1, like any other failure."""
+    module, name = target.rsplit(".", 1)
+    monkeypatch.setattr(f"{module}.{name}", _value_boom)
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    monkeypatch.chdir(tmp_path)
+    code = main([command, *argv])
+    out, err = capsys.readouterr()
+    _check_internal_error(code, out, err, command)
+    assert "internal error: ValueError" in err

@@ -10,11 +10,11 @@ import math
 
 import pytest
 
-from studies import cli, compare, reproduce
+from studies import cli, compare, engine, reproduce
 from studies.compare import CompareConfig, Case
 
 TINY = CompareConfig(seeds=(0,), objectives=("compact", "paper"), points=36, ipopt_starts=1, de_maxiter=400,
-                     de_tol=1e-5, de_popsize=8)
+                     de_tol=1e-5, de_popsize=8, jobs=1)
 
 
 def test_plan_counts_and_names():
@@ -42,20 +42,21 @@ def test_config_is_validated():
 @pytest.fixture(scope="module")
 def tiny_study(tmp_path_factory):
     out = tmp_path_factory.mktemp("compare")
-    first = compare.run_study(TINY, None, out)
-    summary = compare.write_outputs(first["records"], TINY, out, dpi=40)
+    first = compare.run_study(TINY, out)
+    summary = compare.write_outputs(first.records, TINY, out, dpi=40)
     return out, first, summary
 
 
 def test_every_case_has_a_record(tiny_study):
     out, first, _ = tiny_study
     names = {c.name for c in compare.plan(TINY)}
-    assert first["ran"] == len(names) and first["skipped"] == 0
+    assert first.ran == len(names) and first.reused == 0
     files = {p.stem for p in (out / "records").glob("*.json")}
     assert files == names
     rec = json.loads((out / "records" / "compact-de-seed0.json").read_text())
     assert rec["status"] == "ok" and rec["case"] == {"objective": "compact", "solver": "de", "seed": 0}
-    assert rec["config_key"] == TINY.key(compare.Design()) and rec["versions"]["scipy"]
+    assert rec["settings_key"] == compare.settings_key(TINY) and rec["versions"]["scipy"]
+    assert rec["code_version"] == engine.code_version() and rec["traceback"] is None
     assert rec["result"]["solver"] == "de" and rec["result"]["lengths_mm"][0] == 280.0
     assert "lam_g" not in rec["result"]["extra"]  # IPOPT's multipliers are not kept
     assert not list(out.rglob(".*.json"))  # no temporary file of an atomic write left behind
@@ -64,7 +65,7 @@ def test_every_case_has_a_record(tiny_study):
 def test_outputs_are_written(tiny_study):
     out, first, summary = tiny_study
     rows = list(csv.DictReader((out / "cases.csv").open()))
-    assert len(rows) == len(first["records"]) and set(rows[0]) == set(compare.CSV_COLUMNS)
+    assert len(rows) == len(first.records) and set(rows[0]) == set(compare.CSV_COLUMNS)
     tex = (out / "nlp_vs_de.tex").read_text()
     assert "\\begin{table}" in tex and "tab:nlp_vs_de" in tex and "ground link fixed at 280 mm" in tex
     paper_tex = (out / "paper_de.tex").read_text()
@@ -92,10 +93,10 @@ def test_solvers_agree_on_compact_and_paper_readings_fail_honestly(tiny_study):
 def test_rerun_skips_finished_cases(tiny_study):
     out, first, _ = tiny_study
     before = {p.name: p.read_bytes() for p in (out / "records").glob("*.json")}
-    again = compare.run_study(TINY, None, out)
-    assert again["ran"] == 0 and again["skipped"] == len(before)
+    again = compare.run_study(TINY, out)
+    assert again.ran == 0 and again.reused == len(before)
     assert {p.name: p.read_bytes() for p in (out / "records").glob("*.json")} == before
-    assert [r["name"] for r in again["records"]] == [r["name"] for r in first["records"]]
+    assert [r["name"] for r in again.records] == [r["name"] for r in first.records]
 
 
 def test_interrupted_and_stale_records_rerun(tiny_study, tmp_path):
@@ -105,10 +106,10 @@ def test_interrupted_and_stale_records_rerun(tiny_study, tmp_path):
         (tmp_path / "records" / p.name).write_bytes(p.read_bytes())
     (tmp_path / "records" / "compact-de-seed0.json").write_text('{"status": "ok", "trunc')  # cut off
     stale = json.loads((tmp_path / "records" / "compact-ipopt-seed0.json").read_text())
-    stale["config_key"] = "another-setting"
+    stale["settings_key"] = "another-setting"
     (tmp_path / "records" / "compact-ipopt-seed0.json").write_text(json.dumps(stale))
-    again = compare.run_study(TINY, None, tmp_path)
-    assert again["ran"] == 2
+    again = compare.run_study(TINY, tmp_path)
+    assert again.ran == 2
     assert json.loads((tmp_path / "records" / "compact-de-seed0.json").read_text())["status"] == "ok"
 
 

@@ -2,24 +2,23 @@
 import pytest
 
 from studies.cli import build_parser, main
-from studies.compare import CompareConfig, settings_from_args
+from studies.compare import CompareConfig, config_from_args
 
 
 def _settings(argv):
-    return settings_from_args(build_parser().parse_args(["compare", *argv]))
+    return config_from_args(build_parser().parse_args(["compare", *argv]))
 
 
 def test_defaults_without_a_file():
-    config, design = _settings([])
-    assert config == CompareConfig()
+    assert _settings([]) == CompareConfig()
 
 
 def test_file_then_command_line(tmp_path):
     f = tmp_path / "c.toml"
     f.write_text('seeds = [3, 4]\npoints = 90\nground_mm = 250.0\n[design.load]\nforce_n = 100.0\n')
-    config, design = _settings(["--config", str(f)])
-    assert (config.seeds, config.points, config.ground_mm, design.load.force_n) == ((3, 4), 90, 250.0, 100.0)
-    config, _ = _settings(["--config", str(f), "--seeds", "2", "--ground-mm", "free"])
+    config = _settings(["--config", str(f)])
+    assert (config.seeds, config.points, config.ground_mm, config.design.load.force_n) == ((3, 4), 90, 250.0, 100.0)
+    config = _settings(["--config", str(f), "--seeds", "2", "--ground-mm", "free"])
     assert (config.seeds, config.points, config.ground_mm) == ((0, 1), 90, None)
 
 
