@@ -518,6 +518,8 @@ SECTIONS: list[Section] = [
     Section("prototype", "The prototype (Table 2)", prototype_section),
     Section("section_sizing", "Section sizing, the second stage (eqs 32-33)", "studies.section_sizing:reproduce_section"),
     Section("nlp_vs_de", "The NLP against differential evolution", "studies.compare:reproduce_section"),
+    Section("robustness", "Robustness: how reliably each solver reaches a verified optimum",
+            "studies.robustness:reproduce_section"),
 ]
 
 

@@ -260,7 +260,10 @@ def wilson_interval(successes: int, n: int, z: float = WILSON_Z) -> tuple[float,
     denominator = 1 + z * z / n
     centre = (p + z * z / (2 * n)) / denominator
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denominator
-    return (max(0.0, centre - half), min(1.0, centre + half))
+    # at 0/n and n/n an end is exactly 0 or 1 (centre -+ half cancel), not 1e-16 off it
+    lo = 0.0 if successes == 0 else max(0.0, centre - half)
+    hi = 1.0 if successes == n else min(1.0, centre + half)
+    return (lo, hi)
 
 
 def cluster_optima(designs: Sequence[tuple], tol_mm: float, shape: bool = False) -> list[dict]:
@@ -378,7 +381,7 @@ def csv_text(records: Sequence[dict]) -> str:
                     "converged": d.get("converged"), "fun": d.get("fun"), "max_violation": d.get("max_violation"),
                     "nit": d.get("nit"), "nfev": d.get("nfev"), "wall_time_s": d.get("wall_time_s"),
                     **{f"x0_r{i + 1}_mm": x0[i] for i in range(4)}, **{f"r{i + 1}_mm": x[i] for i in range(4)},
-                    "rocker_range_deg": d.get("rocker_range_deg"), "message": d.get("message", r["error"])})
+                    "rocker_range_deg": d.get("rocker_range_deg"), "message": d.get("message", r.get("error"))})
     return buf.getvalue()
 
 
@@ -499,7 +502,9 @@ def plot_success_vs_target(summary, config, stem, dpi=150):
             rate = np.array([p[1] for p in pts])
             lo = np.array([p[2][0] for p in pts])
             hi = np.array([p[2][1] for p in pts])
-            ax.errorbar(t + 0.4 * (k - 2), 100 * rate, yerr=[100 * (rate - lo), 100 * (hi - rate)], marker="o",
+            # the interval's ends carry rounding (1 - 1e-16 at n/n): never a negative bar
+            yerr = np.clip([100 * (rate - lo), 100 * (hi - rate)], 0.0, None)
+            ax.errorbar(t + 0.4 * (k - 2), 100 * rate, yerr=yerr, marker="o",
                         ms=3, capsize=2, lw=0.8, color=f"C{k}", label=solver)
         ax.set_ylim(-5, 105)
         ax.set_xlabel("target swing (deg)")

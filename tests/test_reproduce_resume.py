@@ -20,7 +20,8 @@ from studies.config import ReproduceConfig
 from studies.provenance import code_version, file_digest
 
 QUICK = ["reproduce", "--quick", "--no-progress", "--no-pdf"]
-#: Sections whose tables carry no wall times, so two runs write the same bytes.
+#: Sections and tables that carry no wall times, so two runs write the same bytes.
+DETERMINISTIC_SECTIONS = ("kinematics", "mechanism", "statics", "stress", "prototype", "section_sizing")
 DETERMINISTIC_TABLES = ("kinematics", "statics_singularity", "table1", "table2", "prototype",
                         "section_sizing")
 
@@ -59,12 +60,12 @@ def test_sigkill_part_way_then_rerun_completes_and_reuses_the_finished_sections(
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     proc = subprocess.Popen(cmd, cwd=tmp_path, env=env, stdin=subprocess.DEVNULL,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    inner = out / "data" / "nlp_vs_de" / "records"
+    inner = out / "data" / reproduce.SECTIONS[-1].name / "records"  # the last section's own cases
     before_last = [s.name for s in reproduce.SECTIONS][:-1]
     deadline = time.monotonic() + 240
     try:
-        # kill inside the last section (the NLP-versus-DE study), once it has finished a
-        # case of its own: every earlier section is done, the last one is half done
+        # kill inside the last section (a study on the engine), once it has finished a case
+        # of its own: every earlier section is done, the last one is half done
         while time.monotonic() < deadline and proc.poll() is None:
             done = set(records(out))
             if set(before_last) <= done and inner.is_dir() and any(inner.glob("*.json")):
@@ -102,7 +103,7 @@ def test_sigkill_part_way_then_rerun_completes_and_reuses_the_finished_sections(
     clean, _, _ = quick_run
     for name in DETERMINISTIC_TABLES:
         assert (out / "tables" / f"{name}.tex").read_text() == (clean / "tables" / f"{name}.tex").read_text()
-    for name in before_last:
+    for name in DETERMINISTIC_SECTIONS:
         assert summary["headline"][name] == json.loads(records(clean)[name])["summary"]
 
 

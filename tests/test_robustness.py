@@ -29,9 +29,9 @@ Z = 1.959963984540054
 def test_wilson_interval_by_hand():
     # 0 of n: [0, z^2 / (n + z^2)]; n of n: [n / (n + z^2), 1] (the score interval's closed forms)
     lo, hi = wilson_interval(0, 10)
-    assert lo == pytest.approx(0.0, abs=1e-12) and hi == pytest.approx(Z**2 / (10 + Z**2), rel=1e-12)  # 0.27753
+    assert lo == 0.0 and hi == pytest.approx(Z**2 / (10 + Z**2), rel=1e-12)  # 0.27753
     lo, hi = wilson_interval(10, 10)
-    assert lo == pytest.approx(10 / (10 + Z**2), rel=1e-12) and hi == pytest.approx(1.0, abs=1e-12)  # 0.72247
+    assert lo == pytest.approx(10 / (10 + Z**2), rel=1e-12) and hi == 1.0  # 0.72247
     # 5 of 10: centre 1/2, half-width z sqrt(1/40 + z^2/400) / (1 + z^2/10) = 0.26340
     lo, hi = wilson_interval(5, 10)
     half = Z * math.sqrt(0.025 + Z**2 / 400) / (1 + Z**2 / 10)
@@ -40,6 +40,26 @@ def test_wilson_interval_by_hand():
     # 1 of 1: [1 / (1 + z^2), 1] = [0.2065, 1]
     assert wilson_interval(1, 1)[0] == pytest.approx(1 / (1 + Z**2), rel=1e-12)
     assert wilson_interval(0, 0) is None
+
+
+@pytest.mark.parametrize("n", [1, 3, 7, 10, 33, 100, 999])
+def test_wilson_interval_ends_are_exact_at_none_and_all(n):
+    assert wilson_interval(0, n)[0] == 0.0 and wilson_interval(n, n)[1] == 1.0
+    for k in range(0, n + 1, max(1, n // 7)):
+        lo, hi = wilson_interval(k, n)
+        assert 0.0 <= lo <= k / n <= hi <= 1.0
+
+
+def test_outputs_for_all_and_none_verified(tmp_path):
+    """Every figure and table is drawn when a row is 10/10 or 0/10 (an interval end at
+    exactly 1 or 0 once made a negative error bar)."""
+    config = RobustnessConfig(objectives=("compact",), solvers=("ipopt", "de"))
+    recs = [_record(f"a{i}", "ipopt", True, 772.9, [280, 100, 188.8, 204.6], 1e-9) for i in range(10)]
+    recs += [_record(f"b{i}", "de", False, 700.0, [280, 90, 180, 200], 0.3, "maxiter") for i in range(10)]
+    summary = robustness.write_outputs(recs, config, tmp_path, dpi=40)
+    assert [r["success_ci95"] for r in summary["rows"]] == [[wilson_interval(10, 10)[0], 1.0],
+                                                              [0.0, wilson_interval(0, 10)[1]]]
+    assert all((tmp_path / f).is_file() for f in summary["files"])
 
 
 def test_wilson_interval_contains_the_rate_and_narrows_with_n():
