@@ -122,12 +122,11 @@ class CompareConfig:
             ProblemConfig(ground_mm=self.ground_mm)  # raises naming ground_mm when out of the box
         if not isinstance(self.design, Design):
             raise ValueError(f"{o}.design = {self.design!r}: expected a Design")
-        engine.Executor(jobs=1 if self.jobs is None else self.jobs, scheduler=self.scheduler)  # validates both
+        engine.Executor.of(self.jobs, self.scheduler)  # validates both
 
     @property
     def executor(self) -> engine.Executor:
-        return engine.Executor(jobs=engine.default_jobs() if self.jobs is None else self.jobs,
-                               scheduler=self.scheduler)
+        return engine.Executor.of(self.jobs, self.scheduler)
 
     def problem(self, objective: str) -> ProblemConfig:
         return ProblemConfig(objective=objective, points=self.points, ground_mm=self.ground_mm)
@@ -698,11 +697,7 @@ def execute(args, prepared) -> int:
           f"{out / 'objective_vs_time.pdf'}, summary {out / 'summary.json'}")
     if summary["errors"]:
         print(f"  cases that raised: {', '.join(summary['errors'])}")
-        n = len(summary["errors"])
-        print(f"ankle-design compare: error: {n} case{'' if n == 1 else 's'} raised "
-              f"({', '.join(summary['errors'])}); tracebacks in {out / RECORDS_DIR}/", file=sys.stderr)
-        return 1
-    return 0
+    return engine.report_errors("compare", summary["errors"], out)
 
 
 def main(argv=None) -> int:

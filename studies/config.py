@@ -12,6 +12,8 @@ Fields left out keep their defaults (the paper's). Every error names the full do
 
 Types understood: bool, int, float (TOML integers are accepted for floats), str, Literal,
 tuple[T, ...] (a TOML array), Optional/unions of those, and nested dataclasses (tables).
+TOML has no null, so an optional field is set to None by the string ``"none"``
+(``ground_mm = "none"``: the ground link free).
 """
 from __future__ import annotations
 
@@ -59,7 +61,8 @@ def _coerce(value, tp, key: str, base=None):
         return value
     if origin in (typing.Union, types.UnionType):
         options = typing.get_args(tp)
-        if value is None and type(None) in options:
+        # TOML has no null: the string "none" stands for None in an optional field
+        if type(None) in options and (value is None or (isinstance(value, str) and value.lower() == "none")):
             return None
         errors = []
         for option in options:

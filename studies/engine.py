@@ -77,6 +77,12 @@ class Executor:
         if self.scheduler is not None and (not isinstance(self.scheduler, str) or not self.scheduler.strip()):
             raise ValueError(f"--scheduler = {self.scheduler!r}: expected an address such as tcp://host:8786")
 
+    @classmethod
+    def of(cls, jobs: int | None, scheduler: str | None) -> "Executor":
+        """The executor of a study config's ``jobs`` (None: the number of cores) and
+        ``scheduler``; raises ValueError naming a bad one."""
+        return cls(jobs=default_jobs() if jobs is None else jobs, scheduler=scheduler)
+
     @property
     def kind(self) -> str:
         return "dask" if self.scheduler else "processes" if self.jobs > 1 else "serial"
@@ -282,3 +288,14 @@ def run(study: str, config, out_dir, executor: Executor | None = None, progress:
 def errors(records: Sequence[dict]) -> list[str]:
     """Names of the cases whose ``solve_case`` raised."""
     return [r["name"] for r in records if r.get("status") != "ok"]
+
+
+def report_errors(command: str, names: Sequence[str], out_dir) -> int:
+    """One line on stderr naming the cases that raised (at most five) and where their
+    tracebacks are; the exit code (1 when any raised, else 0)."""
+    if not names:
+        return 0
+    shown = ", ".join(names[:5]) + (f" and {len(names) - 5} more" if len(names) > 5 else "")
+    print(f"ankle-design {command}: error: {len(names)} case{'' if len(names) == 1 else 's'} raised ({shown}); "
+          f"tracebacks in {Path(out_dir) / RECORDS_DIR}/", file=sys.stderr)
+    return 1

@@ -145,12 +145,11 @@ class RobustnessConfig:
                 raise ValueError(f"{o}.{name} = {v!r}: expected a finite number >= 0")
         if not isinstance(self.design, Design):
             raise ValueError(f"{o}.design = {self.design!r}: expected a Design")
-        engine.Executor(jobs=1 if self.jobs is None else self.jobs, scheduler=self.scheduler)  # validates both
+        engine.Executor.of(self.jobs, self.scheduler)  # validates both
 
     @property
     def executor(self) -> engine.Executor:
-        return engine.Executor(jobs=engine.default_jobs() if self.jobs is None else self.jobs,
-                               scheduler=self.scheduler)
+        return engine.Executor.of(self.jobs, self.scheduler)
 
     def k(self, solver: str) -> int:
         return self.starts if solver in NLP_SOLVERS else (self.de_starts or self.starts)
@@ -675,11 +674,7 @@ def execute(args, prepared) -> int:
             print(f"  - {f}")
         print(f"  tables {out / 'robustness.tex'}, {out / 'robustness_optima.tex'}; CSV {out / 'cases.csv'}; "
               f"summary {out / 'summary.json'}")
-    if summary["errors"]:
-        print(f"robustness: cases that raised: {', '.join(summary['errors'][:5])}"
-              + (" ..." if len(summary["errors"]) > 5 else "") + " (tracebacks in their records)", file=sys.stderr)
-        return 1
-    return 0
+    return engine.report_errors("robustness", summary["errors"], out)
 
 
 def main(argv=None) -> int:

@@ -224,3 +224,17 @@ def test_sigkill_part_way_then_resume_gives_the_uninterrupted_summary(tmp_path):
     assert killed_summary["findings"] == clean_summary["findings"]
     by_name = lambda d: {p.name: engine.comparable(json.loads(p.read_text())) for p in (d / "records").glob("*.json")}
     assert by_name(killed_dir) == by_name(clean_dir)
+
+
+def test_variants_from_toml_with_the_ground_free(tmp_path):
+    from studies.config import load_config
+
+    f = tmp_path / "r.toml"
+    f.write_text('starts = 2\n[[variants]]\nname = "fixed"\n[[variants]]\nname = "free"\nground_mm = "none"\n'
+                 'transmission_min_deg = 40.0\ntransmission_max_deg = 140.0\npoints = 90\n')
+    config = load_config(RobustnessConfig, f)
+    assert [v.name for v in config.variants] == ["fixed", "free"]
+    fixed, free = config.variants
+    assert fixed == Variant(name="fixed") and fixed.ground_mm == 280.0
+    assert free.ground_mm is None and (free.transmission_min_deg, free.transmission_max_deg, free.points) == (40, 140, 90)
+    assert free.problem("torque").fixes_ground is False
