@@ -41,7 +41,7 @@ import os
 import sys
 import time
 import traceback
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -173,8 +173,10 @@ def load_record(path: Path) -> dict | None:
 
 
 def is_finished(record: dict | None, case, settings: str, code: str) -> bool:
-    """Whether ``record`` is this case's, finished, with these settings and this code."""
+    """Whether ``record`` is this very case's (its name and every field of it), finished,
+    with these settings and this code."""
     return (bool(record) and record.get("status") == "ok" and record.get("name") == case.name
+            and record.get("case") == json.loads(json.dumps(jsonable(dataclasses.asdict(case))))
             and record.get("settings_key") == settings and record.get("code_version") == code)
 
 
@@ -226,13 +228,12 @@ def _pool(executor: Executor, n_cases: int):
         max_workers=workers, mp_context=multiprocessing.get_context("spawn"))
 
 
-def run(study: str, config, out_dir, executor: Executor | None = None, progress: bool = False,
-        on_record: Callable[[dict], None] | None = None) -> Outcome:
+def run(study: str, config, out_dir, executor: Executor | None = None, progress: bool = False) -> Outcome:
     """Run every case of ``study``'s plan that has no finished record in ``out_dir``.
 
     ``study`` is the module's import name. Records are written here, as cases finish, so
     an interrupted run keeps every finished case. ``progress`` shows a tqdm bar on stderr
-    (only on a terminal). ``on_record`` is called with each new record.
+    (only on a terminal).
     """
     executor = executor or Executor()
     module = importlib.import_module(study)
@@ -260,8 +261,6 @@ def run(study: str, config, out_dir, executor: Executor | None = None, progress:
         record = _write(out_dir, case, _complete(partial, study, config, settings, code))
         records[case.name] = record
         bar.update(1)
-        if on_record is not None:
-            on_record(record)
 
     try:
         if executor.kind == "serial" or len(todo) <= 1 and executor.kind != "dask":

@@ -55,16 +55,18 @@ def test_truncated_failed_stale_and_foreign_records_run_again(serial, tmp_path):
     for p in (out / "records").glob("*.json"):
         (tmp_path / "records" / p.name).write_bytes(p.read_bytes())
     names = [r["name"] for r in first.records]
-    truncated, failed, stale, foreign = names[0], names[1], names[2], names[3]
+    truncated, failed, stale, foreign, moved = names[0], names[1], names[2], names[3], names[4]
     path = tmp_path / "records"
     (path / f"{truncated}.json").write_text((out / "records" / f"{truncated}.json").read_text()[:200])
+    moved_case = json.loads((path / f"{moved}.json").read_text())["case"]
+    moved_case["x0_mm"] = [v + 1.0 for v in moved_case["x0_mm"]]  # same name, another start
     for name, change in ((failed, {"status": "error"}), (stale, {"code_version": "0" * 16}),
-                         (foreign, {"name": "another-case"})):
+                         (foreign, {"name": "another-case"}), (moved, {"case": moved_case})):
         rec = json.loads((path / f"{name}.json").read_text())
         rec.update(change)
         (path / f"{name}.json").write_text(json.dumps(rec))
     again = engine.run(STUDY, TINY, tmp_path)
-    assert again.ran == 4 and again.reused == len(names) - 4
+    assert again.ran == 5 and again.reused == len(names) - 5
     assert comparable(again) == comparable(first)  # re-run, and the same results
 
 
