@@ -28,7 +28,6 @@ import io
 import json
 import math
 import re
-import statistics
 import sys
 import time
 from collections import Counter

@@ -140,3 +140,18 @@ def test_dask_not_installed_is_one_clear_error(monkeypatch):
     monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed -> ImportError
     with pytest.raises(engine.ExecutorError, match=r"Dask distributed is not installed .*\[cluster\]"):
         engine.connect("tcp://127.0.0.1:8786")
+
+
+def test_solvers_are_built_once_per_structure_and_process(tmp_path, monkeypatch):
+    from solvers.exchange import ExchangeDesignSolver
+    from solvers.ipopt import IpoptDesignSolver
+
+    monkeypatch.setattr(engine, "_CACHES", {})  # a fresh process's cache
+    config = RobustnessConfig(objectives=("compact", "transmission"), solvers=("ipopt", "ipopt-exchange"), starts=4,
+                              variants=(Variant(points=36), Variant(name="t60", target_range_deg=60, points=36)))
+    full, exchange = IpoptDesignSolver.builds, ExchangeDesignSolver.builds
+    outcome = engine.run(STUDY, config, tmp_path)
+    assert outcome.ran == 2 * 2 * 2 * 4
+    # one NLP per (objective, solver kind): the 60 deg variant and every start re-solve it
+    assert IpoptDesignSolver.builds - full == 2 and ExchangeDesignSolver.builds - exchange == 2
+    assert len(engine._CACHES[STUDY]) == 4
