@@ -66,7 +66,8 @@ def identify_lengths(nominal_m, target_rad: float, sigma_m, tol: float = 1e-12,
             message = "the swing does not depend on the free links"
             break
         dr = s_mat * g * ((target_rad - swing + g @ dr) / denom)
-        swing = float(rocker_range(*(r0 + dr)))
+        with np.errstate(invalid="ignore"):  # past the crank-rocker region: NaN, reported below
+            swing = float(rocker_range(*(r0 + dr)))
         if not math.isfinite(swing):
             message = "left the crank-rocker region (the swing is not defined)"
             break

@@ -29,6 +29,8 @@ SUBCOMMANDS = {
     "compare": ("studies.compare", "IPOPT against differential evolution over K seeds: records, CSV, LaTeX table, figures"),
     "robustness": ("studies.robustness", "how reliably each solver reaches a verified optimum from K starts, per "
                    "problem variant; locally or on a Dask cluster"),
+    "tolerance": ("studies.tolerance", "sensitivities, tolerance budget, tolerance Monte Carlo and the as-built "
+                  "lengths of the prototype's 84 deg"),
 }
 
 
