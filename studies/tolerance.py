@@ -28,7 +28,7 @@ Four parts, for one design (default: the paper's 280/104/235/164 mm):
 Valid input (checked before any work): ``--samples`` in 1..:data:`MAX_SAMPLES` (200 000:
 measured 6 s and 0.6 GB peak (the torque over :data:`TORQUE_POINTS` crank angles, in
 chunks, and five tolerance classes of the swing)); ``--tolerance-mm`` one value or four, each in (0, :data:`MAX_TOLERANCE_MM`]
-(20 mm: ten times the coarsest class; beyond it the samples are other linkages, not a
+(20 mm: four times the coarsest class; beyond it the samples are other linkages, not a
 tolerance); ``--clearance-mm`` in [0, :data:`MAX_CLEARANCE_MM`] (5 mm); ``--seed`` in
 0..2**32 - 1; ``--allowed-deg`` in (0, 90]; the design and load as for ``analyze``.
 Samples that are not crank-rockers (possible only for large tolerances) are counted in
@@ -49,7 +49,7 @@ import numpy as np
 from formulation.cycle import crank_grid
 from formulation.design import Design, ExternalLoad
 from formulation.grashof import crank_rotation_margins
-from formulation.kinematics import dead_centre_rocker_angles, transmission_angle_extremes
+from formulation.kinematics import dead_centre_rocker_angles, rocker_range, transmission_angle_extremes
 from formulation.sensitivity import (QUANTITIES, design_sensitivity, peak_input_torque,
                                      tolerance_budget)
 from solvers.identify import identify_lengths
@@ -169,6 +169,35 @@ def first_order(sens, tolerance_mm, distribution: str, clearance_mm: float = 0.0
     return out
 
 
+def exact_per_link_budget(r_m, allowed_deg: float, search_mm: float = MAX_TOLERANCE_MM) -> list:
+    """Per link, the largest t (mm) with |swing(r +- t e_i) - swing(r)| <= allowed for both
+    signs, the others exact, on the exact closed-form swing (brentq); None when even
+    +-``search_mm`` stays within (or leaves the crank-rocker region first)."""
+    from scipy.optimize import brentq
+
+    r_m = np.asarray(r_m, dtype=float)
+    nominal = math.degrees(float(rocker_range(*r_m)))
+
+    def excess(t_mm, i):
+        e = np.zeros(4)
+        e[i] = t_mm / 1000.0
+        with np.errstate(invalid="ignore"):
+            changes = [abs(math.degrees(float(rocker_range(*(r_m + k * e)))) - nominal) for k in (1, -1)]
+        # NaN: that side is no longer a crank-rocker, which no tolerance can allow
+        return (max(changes) if all(math.isfinite(c) for c in changes) else math.inf) - allowed_deg
+
+    out = []
+    for i in range(4):
+        if not excess(search_mm, i) > 0:
+            out.append(None)
+            continue
+        # bracket the first crossing on a grid, so a non-monotonic swing is not skipped over
+        grid = np.linspace(0.0, search_mm, 401)
+        k = next(j for j, t in enumerate(grid) if excess(t, i) > 0)
+        out.append(float(brentq(excess, grid[k - 1], grid[k], args=(i,), xtol=1e-12)))
+    return out
+
+
 def _stats(a) -> dict:
     a = np.asarray(a, dtype=float)
     a = a[np.isfinite(a)]
@@ -232,6 +261,12 @@ def run_study(config: ToleranceConfig, *, keep_samples: bool = False) -> dict:
     sens = design_sensitivity(design)
     swing_grad = sens.per_mm("rocker_range")
     budget = tolerance_budget(swing_grad, config.allowed_deg)
+    # the budget is first order: the exact swing change at the worst corner, both ways
+    corner = np.sign(swing_grad[:4]) * budget["equal_mm"] / 1000.0
+    r_nom = design.lengths.as_array()
+    budget["exact_change_at_corner_deg"] = [
+        math.degrees(float(rocker_range(*(r_nom + k * corner)) - rocker_range(*r_nom))) for k in (1, -1)]
+    budget["exact_per_link_mm"] = exact_per_link_budget(r_nom, config.allowed_deg)
     measured = paper_values.TABLE2_MEAN_DEG
     mc = monte_carlo(mm, design.load, config.samples, config.tolerance_mm, config.distribution,
                      config.seed, config.clearance_mm)
