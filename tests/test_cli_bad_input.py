@@ -232,6 +232,28 @@ CASES = {
         (["--config", "missing.toml"], ["'missing.toml'", "not found"], "config missing"),
         (["--config", "/proc/self/mem"], ["'/proc/self/mem'", "cannot be read"], "config unreadable"),
     ],
+    "tolerance": [
+        (["--samples"], ["--samples", "expected one argument"], "missing value"),
+        (["--lengths", "280", "104", "235"], ["--lengths", "expected 4 lengths", "got 3"], "missing value"),
+        (["--seed", "1", "2"], ["unrecognized arguments: 2"], "extra value"),
+        (["--tolerance-mm", "1", "2"], ["--tolerance-mm", "expected 1 value", "or 4", "got 2"], "extra value"),
+        (["--samples", str(10**9)], [f"--samples = {10**9}", "1..200000"], "absurd count"),
+        (["--samples", "0"], ["--samples = 0", "1..200000"], "absurd count"),
+        (["--seed", "-1"], ["--seed = -1", f"0..{validate.MAX_SEED}"], "absurd count"),
+        (["--tolerance-mm", "1e308"], ["--tolerance-mm = 1e+308 mm", "(0, 20] mm"], "1e308"),
+        (["--tolerance-mm", "0"], ["--tolerance-mm = 0.0 mm", "(0, 20] mm"], "tolerance range"),
+        (["--tolerance-mm=-1"], ["--tolerance-mm = -1.0 mm", "(0, 20] mm"], "tolerance range"),
+        (["--clearance-mm=1e308"], ["--clearance-mm = 1e+308 mm", "[0, 5] mm"], "1e308"),
+        (["--allowed-deg=0"], ["--allowed-deg = 0.0 deg", "(0, 90] deg"], "absurd count"),
+        (["--distribution", "gauss"], ["--distribution", "'gauss'", "uniform"], "wrong type"),
+        (["--lengths", "300", "130", "235", "164"], ["--lengths", "not a crank-rocker"], "not a crank-rocker"),
+        (["--load=1e308"], ["--load = 1e+308 N", "(0, 10000] N"], "load range"),
+        (["--load-arm=0"], ["--load-arm = 0.0 mm", "(0, 1000] mm"], "load arm range"),
+        (["--out", "afile"], ["--out = 'afile'", "not a directory"], "out file"),
+        (["--out", "afile/sub"], ["--out = 'afile/sub'", "parent 'afile'"], "out under file"),
+        (["--out", "/proc/x"], ["--out = '/proc/x'", "cannot create"], "out uncreatable"),
+        (["--samples", "0", "--out", "fresh"], ["--samples = 0"], "absurd count"),
+    ],
 }
 
 
