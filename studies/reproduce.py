@@ -520,6 +520,8 @@ SECTIONS: list[Section] = [
     Section("nlp_vs_de", "The NLP against differential evolution", "studies.compare:reproduce_section"),
     Section("robustness", "Robustness: how reliably each solver reaches a verified optimum",
             "studies.robustness:reproduce_section"),
+    Section("tolerance", "Tolerances: sensitivities, Monte Carlo and the prototype's 84 deg",
+            "studies.tolerance:reproduce_section"),
 ]
 
 
