@@ -60,8 +60,12 @@ def test_sigkill_part_way_then_rerun_completes_and_reuses_the_finished_sections(
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     proc = subprocess.Popen(cmd, cwd=tmp_path, env=env, stdin=subprocess.DEVNULL,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    inner = out / "data" / reproduce.SECTIONS[-1].name / "records"  # the last section's own cases
-    before_last = [s.name for s in reproduce.SECTIONS][:-1]
+    # the last section that is a study on the engine (sections after it, e.g. tolerance, have
+    # no records of their own and simply run again)
+    engine_section = "robustness"
+    names = [s.name for s in reproduce.SECTIONS]
+    inner = out / "data" / engine_section / "records"  # that section's own cases
+    before_last = names[:names.index(engine_section)]
     deadline = time.monotonic() + 240
     try:
         # kill inside the last section (a study on the engine), once it has finished a case
@@ -78,7 +82,7 @@ def test_sigkill_part_way_then_rerun_completes_and_reuses_the_finished_sections(
         if proc.poll() is None:
             proc.kill()
     killed = records(out)
-    assert set(before_last) <= set(killed) and reproduce.SECTIONS[-1].name not in killed
+    assert set(before_last) <= set(killed) and engine_section not in killed
     assert not (out / "summary.json").exists()
     for path in out.rglob("*"):
         if path.is_file() and PARTIAL_MARK not in path.name:
@@ -94,7 +98,7 @@ def test_sigkill_part_way_then_rerun_completes_and_reuses_the_finished_sections(
     for name in before_last:  # reused as they were, not rewritten
         assert records(out)[name] == killed[name]
         assert f"{name:<14} ok" in rerun.stdout and "(reused)" in rerun.stdout
-    last = summary["headline"][reproduce.SECTIONS[-1].name]
+    last = summary["headline"][engine_section]
     assert last["cases_reused"] >= 1  # its own finished cases were kept too
     assert not partial_files(out)
     for rel in summary["files"]:
