@@ -9,11 +9,13 @@ import math
 import numpy as np
 import pytest
 
+import independent
 from formulation.cycle import crank_grid
 from formulation.design import Design, LinkLengths
 from formulation.grashof import GrashofClass, classify
-from formulation.kinematics import paper_form, rocker_range
+from formulation.kinematics import paper_form, rocker_range, smooth_form
 from formulation.problem import OBJECTIVES, ProblemConfig, evaluate_rows, objective_value, parameter_vector, violation
+from formulation.statics import UNKNOWNS, equilibrium_system, solve_equilibrium
 from solvers import de
 from solvers.verify import VERIFY_TOLERANCE, verify
 
@@ -100,15 +102,25 @@ def test_printed_g1_never_acts_and_intended_does():
 
 
 def test_printed_h2_rewards_no_motion_and_intended_the_target():
-    theta2 = crank_grid(360)
+    theta2 = crank_grid(3600)  # 0.1 deg: the grid's extremes are the dead centres' to ~1e-4 deg
     printed = de.paper_terms(PAPER_MM[:, None], "printed", theta2)
     intended = de.paper_terms(PAPER_MM[:, None], "intended", theta2)
     swing = printed["rocker_swing_deg"][0]
     assert printed["h2"][0] == pytest.approx(swing / 80.0)  # ~1 at an 80 deg design: penalised
     assert intended["h2"][0] == pytest.approx(abs(swing - 80.0) / 80.0)  # ~0.004
     assert intended["h3"][0] == 0.0 and printed["h3"][0] > 0.8  # gamma 48-148 deg is inside the band
-    assert printed["F"][0] == pytest.approx(18.0108, abs=1e-3)
-    assert intended["F"][0] == pytest.approx(16.3464, abs=1e-3)
+    # eq 31 at the paper's design from closed forms (tests/independent.py): FO the folded
+    # interior angle (16.33 deg), the swing the dead-centre range, gamma's extremes at
+    # theta2 = 0 and 180 deg; h1 = 0 (it assembles), printed g1 < 0 and intended h3 = g1 = 0
+    # fall to the 1e-10 floor
+    r = PAPER_MM / 1000
+    fo = independent.interior_extremes_deg(*r)[0]
+    rng = math.degrees(independent.rocker_range_rad(*r))
+    g_lo, g_hi = (math.degrees(v) for v in independent.transmission_extremes_rad(*r))
+    assert fo == pytest.approx(16.33, abs=0.005) and rng == pytest.approx(79.69, abs=0.005)  # section 5
+    assert swing == pytest.approx(rng, abs=1e-3)
+    assert printed["F"][0] == pytest.approx(fo + (rng / 80) ** 2 + ((g_hi - g_lo) / 120) ** 2, abs=1e-3)
+    assert intended["F"][0] == pytest.approx(fo + 1000 * ((80 - rng) / 80) ** 2, abs=1e-3)
 
 
 def test_printed_h1_misses_the_failures_with_z_below_minus_one():
@@ -141,10 +153,20 @@ def test_paper_readings_find_what_the_docstring_says(paper_runs):
         x = np.array(r.x)
         assert r.solver == "de-paper-intended" and r.extra["grashof"] == "crank-rocker"
         assert abs(t["rocker_swing_deg"] - 80.0) < 1.0
-        assert 6.5 < t["FO"] < 8.0 and r.extra["pseudo_objective"] < 8.0
+        # FO is the folded dead centre's interior angle (closed form; the 5 deg grid's
+        # minimum lies above it by at most a few hundredths of a degree), far below the
+        # paper design's 16.33 deg
+        fo = independent.interior_extremes_deg(*(x / 1000))[0]
+        assert fo - 1e-9 <= t["FO"] <= fo + 0.1 and t["FO"] < 16.33 / 2
         # soft penalties: slightly outside the true transmission band, honestly a failure
-        assert not r.success and r.max_violation > VERIFY_TOLERANCE
-        np.testing.assert_allclose(x / x[0], [1.0, 0.5616, 0.7303, 0.878], atol=2e-3)  # one shape, any scale
+        v, _ = independent.worst(x, ProblemConfig(objective="paper"))
+        assert not r.success and v > VERIFY_TOLERANCE
+        # the pseudo-objective depends on the length ratios only: a scaled copy scores the same
+        scaled = de.paper_terms(np.c_[x, 1.3 * x], "intended", crank_grid(72))["F"]
+        assert scaled[0] == pytest.approx(scaled[1], rel=1e-9)
+    # one shape, any scale: the two seeds find similar linkages
+    a, b = (np.array(r.x) for r in paper_runs["intended"])
+    np.testing.assert_allclose(a / a[0], b / b[0], atol=5e-3)
     for reading, runs in paper_runs.items():
         for r in runs:  # neither recovers the paper's design
             assert np.linalg.norm(np.array(r.x) - PAPER_MM) > 50.0
@@ -177,15 +199,31 @@ def test_section_stage_as_printed_runs_to_the_largest_tube():
 # --- DE on our problem --------------------------------------------------------------------------
 
 def test_objective_columns_equal_objective_value():
-    rng = np.random.default_rng(2)
-    theta2 = crank_grid(90)
+    theta2 = crank_grid(90)  # 4 deg steps: theta2 = 0 and 180 deg, gamma's extremes, are on it
     p = parameter_vector(ProblemConfig(), Design())
     designs = np.array([PAPER_MM, [250.0, 100.0, 220.0, 190.0], [200.0, 110.0, 180.0, 160.0]]).T
     for objective in OBJECTIVES:
         cols = de.objective_columns(designs, p, objective, theta2)
         for k in range(designs.shape[1]):
             assert cols[k] == pytest.approx(objective_value(designs[:, k] / 1000, p, objective, theta2), rel=1e-12)
-    assert rng is not None
+    # and each against a value of its own: the sum of the lengths; the interior angle of the
+    # folded dead centre (law of cosines, |O2B| = r3 - r2); the closed-form transmission
+    # extremes; the torque of the 9x9 equilibrium solve (eq 13)
+    np.testing.assert_allclose(de.objective_columns(designs, p, "compact", theta2), designs.sum(axis=0), rtol=1e-12)
+    folded = [independent.interior_extremes_deg(*(designs[:, k] / 1000))[0] for k in range(3)]
+    np.testing.assert_allclose(de.objective_columns(designs, p, "paper", theta2), folded, rtol=1e-12)
+    assert folded[0] == pytest.approx(16.33, abs=0.005)  # the paper's minimum, section 5
+    worst = [max(90 - lo, hi - 90) for lo, hi in
+             (map(math.degrees, independent.transmission_extremes_rad(*(designs[:, k] / 1000))) for k in range(3))]
+    np.testing.assert_allclose(de.objective_columns(designs, p, "transmission", theta2), worst, rtol=1e-12)
+    load = Design().load
+    for k in range(3):
+        r = designs[:, k] / 1000
+        kin = smooth_form(*r, theta2)
+        A, B = equilibrium_system(*r[1:], theta2, kin["theta3"], kin["theta4"], *load.components_n, load.arm_m)
+        t = solve_equilibrium(A, B)[:, UNKNOWNS.index("T")]
+        assert de.objective_columns(designs[:, k:k + 1], p, "torque", theta2)[0] == pytest.approx(
+            float(np.max(np.abs(t))), rel=1e-9)
 
 
 def test_group_violations_handle_nan_and_match_the_rows():

@@ -23,12 +23,14 @@ import casadi as ca
 import numpy as np
 import pytest
 
+import independent
 from formulation.cycle import crank_grid, point_model
 from formulation.design import Design, ExternalLoad
-from formulation.kinematics import rocker_range, transmission_angle_extremes
+from formulation.kinematics import rocker_range, smooth_form, transmission_angle_extremes
 from formulation.problem import (EPIGRAPH_OBJECTIVES, LENGTH_SCALE_M, OBJECTIVES, PARAMETERS,
                                  ProblemConfig, design_rows, evaluate_rows, parameter_vector,
                                  per_angle_rows)
+from formulation.statics import UNKNOWNS, equilibrium_system, solve_equilibrium
 from solvers.ipopt import IpoptDesignSolver
 from solvers.multistart import best_of_starts, solve_from_starts
 from solvers.starts import crank_rocker_starts
@@ -521,20 +523,40 @@ def test_warm_start_takes_fewer_iterations(solvers72, objective):
 
 @pytest.mark.parametrize("objective", OBJECTIVES)
 def test_success_implies_independent_verification(solvers72, objective):
+    """Not the verify() the solver called: the closed-form range (dead centres), the
+    closed-form transmission extremes against the limits, the box, the crank-rotation
+    conditions, and the numpy model on a 36000-angle grid of its own (tests/independent.py);
+    the objective recomputed from closed forms where one exists."""
     solver = solvers72[objective]
     config = solver.config
     results = solve_from_starts(solver, config, DESIGN, n_starts=6, seed=21)
     assert sum(r.success for r in results) >= 5
+    tol = 1e-4  # the documented verification tolerance, normalised rows
     for r in results:
-        check = verify(r.x, config, DESIGN)
-        assert check.feasible == (r.max_violation <= r.verify_tolerance)
-        if r.success:
-            assert r.converged and check.feasible
-            assert check.max_violation <= check.tolerance
-            assert r.fun == pytest.approx(check.fun, rel=1e-12)
-            assert math.degrees(rocker_range(*np.asarray(r.x))) == pytest.approx(
-                config.target_range_deg, abs=RANGE_TOL_DEG)
-            assert check.grashof == "crank-rocker"
+        worst, group = independent.worst(r.x, config, DESIGN)
+        if not r.success:
+            assert not r.converged or worst > tol, (r.message, worst, group)
+            continue
+        assert r.converged and worst <= tol, (group, worst)
+        x = np.asarray(r.x) / 1000.0
+        assert math.degrees(independent.rocker_range_rad(*x)) == pytest.approx(
+            config.target_range_deg, abs=RANGE_TOL_DEG)
+        lo, hi = (math.degrees(v) for v in independent.transmission_extremes_rad(*x))
+        assert config.transmission_min_deg - 1e-6 <= lo and hi <= config.transmission_max_deg + 1e-6
+        assert np.all(np.asarray(r.x) >= config.lower_mm - 1e-6) and np.all(np.asarray(r.x) <= config.upper_mm + 1e-6)
+        if objective == "compact":
+            assert r.fun == pytest.approx(sum(r.x), rel=1e-12)
+        elif objective == "paper":  # the interior angle of the folded dead centre
+            assert r.fun == pytest.approx(independent.interior_extremes_deg(*x)[0], abs=1e-9)
+        elif objective == "transmission":
+            assert r.fun == pytest.approx(max(90 - lo, hi - 90), abs=1e-9)
+        else:  # max |T| from the 9x9 equilibrium solve (eq 13), not the closed form the NLP uses
+            theta2 = independent.offset_grid()
+            k = smooth_form(*x, theta2)
+            fx, fy = DESIGN.load.components_n
+            A, B = equilibrium_system(*x[1:], theta2, k["theta3"], k["theta4"], fx, fy, DESIGN.load.arm_m)
+            torque = solve_equilibrium(A, B)[:, UNKNOWNS.index("T")]
+            assert r.fun == pytest.approx(float(np.max(np.abs(torque))), rel=1e-6)
 
 
 # --- the command line -------------------------------------------------------------------------------
