@@ -108,6 +108,38 @@ def test_verify_rejects_a_design_outside_the_length_box():
     assert check.max_violation == pytest.approx(0.06, rel=1e-12)
 
 
+def _assert_nan_pair(pair):
+    assert isinstance(pair, tuple) and len(pair) == 2 and all(math.isnan(v) for v in pair)
+
+
+@pytest.mark.parametrize("lengths_mm, group, grashof", [
+    ((280.0, -104.0, 235.0, 164.0), "lengths", "invalid"),  # a negative length
+    ((280.0, 104.0, 235.0), "lengths", "invalid"),  # three lengths
+    ((280.0, math.nan, 235.0, 164.0), "lengths", "invalid"),
+    # s + l = 100 + 300 = 400 > p + q = 150 + 200 = 350: no link turns fully (Grashof)
+    ((300.0, 100.0, 150.0, 200.0), "grashof", "triple-rocker"),
+    # s + l = p + q (100 + 250 = 150 + 200): the change point, the locked linkage of docs/MODEL.md
+    ((250.0, 100.0, 200.0, 150.0), "grashof", "change-point"),
+])
+def test_verify_refuses_what_is_not_a_crank_rocker(lengths_mm, group, grashof):
+    check = verify(lengths_mm, ProblemConfig())
+    assert check.feasible is False
+    assert check.max_violation == math.inf and check.worst_group == group
+    assert check.grashof == grashof
+    assert math.isnan(check.fun) and math.isnan(check.rocker_range_deg)
+    _assert_nan_pair(check.transmission_angle_extremes_deg)
+    assert check.tolerance == DOCUMENTED_VERIFY_TOLERANCE
+
+
+def test_fine_grid_is_a_hundredth_of_a_degree_over_one_turn():
+    from solvers.verify import fine_grid
+
+    grid = np.degrees(fine_grid())
+    assert grid.size == 36000 and grid[0] == 0.0
+    np.testing.assert_allclose(np.diff(grid), 0.01, rtol=1e-9)
+    assert grid[-1] == pytest.approx(359.99, abs=1e-9)
+
+
 def test_verify_tolerance_on_the_papers_design():
     # section 5: the paper's design misses the 80 deg target by 0.39 %; as a normalised
     # range row that is 3.9e-3, 39 times the documented tolerance: infeasible
