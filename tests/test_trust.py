@@ -15,6 +15,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -327,6 +328,34 @@ def test_scorecard_table1_verdicts():
         assert names[TABLE1_KNOWN[k // 4][1]] in row["note"], row["note"]
     verdicts = _check_rows(rows, expected)
     assert sum(verdicts) == 5  # the fitted r2 and r4 (eq14, eq16) and the fitted beam r4
+
+
+def test_table1_consistency_verdicts():
+    # Table 1's r2 over the 3.82 N m (section 4): 0.45 / 3.82 MPa/(N m); ours from docs/MODEL.md
+    # for the three readings; 0.005 MPa at 3.82 N m is the tolerance
+    paper, tol = 0.45 / 3.82, 0.005 / 3.82
+    rows = reproduction.table1_consistency_rows(points=720)
+    for row, reading, known in zip(rows, ("eq14", "eq16", "beam"), (0.1547, 0.1808, 1.3204)):
+        assert f", {reading}, vertical load" in row["quantity"]
+        assert row["paper"] == pytest.approx(paper, rel=1e-12)
+        assert row["ours"] == pytest.approx(known, rel=2e-3)  # 720 angles, not 3600
+        assert row["reproduced"] is bool(abs(known - paper) <= tol) is False
+
+
+def test_markdown_tables_carry_the_same_verdicts():
+    md = reproduction.markdown_table(points=720)
+    kin, proto, torque, eigen = _expected_rows()
+    cells = {}
+    for line in md.splitlines():
+        parts = [c.strip() for c in re.split(r"(?<!\\)\|", line)]  # "\|" is a pipe inside a cell
+        if len(parts) == 8 and parts[5] in ("yes", "**no**"):
+            cells[parts[1]] = parts[5] == "yes"
+    for start, paper, ours, _tol, verdict in kin + proto:
+        if verdict is None:
+            verdict = abs(ours - paper) <= HALF_UNIT
+        (quantity,) = [q for q in cells if q.startswith(start)]
+        assert cells[quantity] is bool(verdict), quantity
+    assert "5 of 48 cells reproduce" in md  # test_scorecard_table1_verdicts: fitted r2, r4 and beam r4
 
 
 # --- the paper's printed numbers, a second transcription ------------------------------------------------
