@@ -271,6 +271,24 @@ def _expected_rows():
     return kin, proto, torque, eigen
 
 
+def test_torque_load_family_against_the_9x9_solve():
+    # T is linear in F_E r_E for a vertical load: the family that gives 3.82 N m on the crank
+    # (section 4) has F_E r_E = 3.82 / (max |T| per unit F_E r_E), and 3 times that at the hand
+    per_moment = _known_torque_per_load_moment()
+    for at_hand, factor in ((False, 1.0), (True, 3.0)):
+        fam = reproduction.torque_load_family(at_hand=at_hand, forces_n=(89.73, 1471.0))
+        assert fam["target_torque_nm"] == 3.82 and fam["at_hand"] is at_hand
+        assert fam["direction_deg"] == -90.0 and fam["rocker_mm"] == 164.0
+        assert fam["crank_torque_nm"] == pytest.approx(3.82 * factor, rel=1e-12)
+        assert fam["torque_per_load_moment"] == pytest.approx(per_moment, rel=1e-9)
+        assert fam["load_moment_nm"] == pytest.approx(3.82 * factor / per_moment, rel=1e-9)
+        for member, force in zip(fam["members"], (89.73, 1471.0)):
+            assert member["force_n"] == force
+            assert member["arm_mm"] == pytest.approx(1000 * 3.82 * factor / per_moment / force, rel=1e-9)
+            assert member["max_crank_torque_nm"] == pytest.approx(3.82 * factor, rel=1e-9)
+            assert member["max_hand_torque_nm"] == pytest.approx(3.82 * factor / 3, rel=1e-9)
+
+
 # docs/MODEL.md, "Table 1" (3 decimals): (load label starts with, reading, r1, r2, r3, r4)
 TABLE1_KNOWN = [
     ("leg weight", "eq14", 0.577, 0.577, 0.577, 0.653),
@@ -288,12 +306,17 @@ TABLE1_KNOWN = [
 ]
 
 
+UNITS = {"rocker": "deg", "range error": "%", "Table 2 rows": "rows", "Table 2": "deg", "prototype": "%",
+         "max": "N m", "load that": "N m", "number of": "", "eigenvalues": "", "Table 1": "MPa"}
+
+
 def _check_rows(rows, expected):
     """Each row against its expected entry; returns the expected verdicts."""
     assert len(rows) == len(expected)
     verdicts = []
     for row, (start, paper, ours, tol, verdict) in zip(rows, expected):
         assert row["quantity"].startswith(start), (row["quantity"], start)
+        assert row["unit"] == next(u for k, u in UNITS.items() if start.startswith(k)), row["quantity"]
         assert row["paper"] == paper, row["quantity"]
         if ours is not None:
             assert row["ours"] == pytest.approx(ours, abs=tol), row["quantity"]
