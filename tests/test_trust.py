@@ -96,7 +96,13 @@ def test_verify_rejects_a_design_outside_the_length_box():
     # target = the paper design's own range, so only the box can be violated
     inside = ProblemConfig(target_range_deg=_paper_range_deg())
     assert ind.worst(PAPER_MM, inside)[0] <= 1e-9
-    assert verify(PAPER_MM, inside).feasible
+    check = verify(PAPER_MM, inside)
+    assert check.feasible and check.max_violation <= 1e-12  # the range row, to rounding
+    # Grashof by hand: s + l = 104 + 280 = 384 < p + q = 235 + 164 = 399, the crank the shortest
+    assert check.grashof == "crank-rocker"
+    assert check.rocker_range_deg == pytest.approx(_paper_range_deg(), abs=1e-9)
+    lo, hi = (math.degrees(v) for v in ind.transmission_extremes_rad(*np.asarray(PAPER_MM) / 1000))
+    assert check.transmission_angle_extremes_deg == pytest.approx((lo, hi), abs=1e-9)
     # r1 = 280 mm above a 250 mm bound: (0.280 - 0.250) m / 0.1 m = 0.3
     low_ceiling = ProblemConfig(target_range_deg=_paper_range_deg(), upper_mm=250.0)
     check = verify(PAPER_MM, low_ceiling)
