@@ -58,7 +58,8 @@ crank and at the hand (chain ratio) against the available arm torque (the paper'
 default, or given) times ``strength_fraction`` (paretic arms after a stroke: often 0.4-0.8
 of the other side); peak beam stress and the smallest factor of safety (strength / stress)
 per link against the design's safety factor (1.5); the swing and its two extremes against
-the patient's window. A verdict per criterion and overall.
+the patient's window; whether the load's point r_E lies on the rocker (r_E <= r4, "fit").
+A verdict per criterion and overall.
 """
 from __future__ import annotations
 
@@ -331,11 +332,18 @@ class PatientCheck:
         return min(self.factor_of_safety, key=self.factor_of_safety.get)
 
     @property
+    def load_on_rocker(self) -> bool:
+        """r_E <= r4: the foot's centre of mass is on the rail (the paper's Figure 5 puts F_E on
+        the rocker's adjustment rail). The NLP has no such row: a redesign can fail it."""
+        return self.design.load.arm_m <= self.design.lengths.rocker_m
+
+    @property
     def verdict(self) -> dict:
-        """``pass`` / ``fail`` per criterion (torque, stress, range) and overall."""
+        """``pass`` / ``fail`` per criterion (torque, stress, range, fit: r_E <= r4) and overall."""
         v = {"torque": self.torque_margin >= 1.0,
              "stress": self.min_factor_of_safety >= self.design.safety_factor,
-             "range": self.range.exceeded is None}
+             "range": self.range.exceeded is None,
+             "fit": self.load_on_rocker}
         v["overall"] = all(v.values())
         return {k: "pass" if ok else "fail" for k, ok in v.items()}
 

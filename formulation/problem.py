@@ -98,6 +98,9 @@ class ProblemConfig:
     singularity_min: float = 0.05
     grashof_margin_mm: float = 1.0
     ground_mm: float | None = None
+    # a floor on the rocker alone, e.g. a patient's load arm r_E (the foot on the rail); a
+    # bound, not a row: IPOPT's lbx and the fine-grid check (the DE baselines ignore it)
+    rocker_min_mm: float | None = None
 
     def __post_init__(self):
         o = "ProblemConfig"
@@ -121,6 +124,8 @@ class ProblemConfig:
         _number(o, "grashof_margin_mm", self.grashof_margin_mm, 0, MAX_LENGTH_MM)
         if self.ground_mm is not None:
             _number(o, "ground_mm", self.ground_mm, self.lower_mm, self.upper_mm)
+        if self.rocker_min_mm is not None:
+            _number(o, "rocker_min_mm", self.rocker_min_mm, 0, self.upper_mm)
 
     @property
     def fixes_ground(self) -> bool:

@@ -102,6 +102,8 @@ def bounds_and_start(config: ProblemConfig, x0_mm, epigraph_start=None):
     x0 = list(np.asarray(x0_mm, dtype=float) / 1000.0 / LENGTH_SCALE_M)
     lo, hi = config.lower_mm / 1000 / LENGTH_SCALE_M, config.upper_mm / 1000 / LENGTH_SCALE_M
     lbx, ubx = [lo] * 4, [hi] * 4
+    if config.rocker_min_mm is not None:
+        lbx[3] = max(lo, config.rocker_min_mm / 1000 / LENGTH_SCALE_M)
     if epigraph_start is not None:
         x0.append(epigraph_start)
         lbx.append(0.0)

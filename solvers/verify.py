@@ -57,6 +57,8 @@ def verify(lengths_mm, config: ProblemConfig, design: Design | None = None,
     # the length bounds, in the grashof rows' units (lengths / LENGTH_SCALE_M)
     lo, hi = config.lower_mm / 1000.0, config.upper_mm / 1000.0
     bounds = float(np.max(np.maximum(lo - r, r - hi))) / LENGTH_SCALE_M
+    if config.rocker_min_mm is not None:
+        bounds = max(bounds, (config.rocker_min_mm / 1000.0 - r[3]) / LENGTH_SCALE_M)
     if bounds > worst:
         worst, worst_group = bounds, "bounds"
     g_lo, g_hi = transmission_angle_extremes(*r)

@@ -29,6 +29,8 @@ SUBCOMMANDS = {
     "compare": ("studies.compare", "IPOPT against differential evolution over K seeds: records, CSV, LaTeX table, figures"),
     "robustness": ("studies.robustness", "how reliably each solver reaches a verified optimum from K starts, per "
                    "problem variant; locally or on a Dask cluster"),
+    "patients": ("studies.patients", "patient-size what-if: a device checked for a patient (torque, stress, range "
+                 "of motion), the device a patient needs, cohorts, percentile patients and a population sweep"),
 }
 
 

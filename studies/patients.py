@@ -1,0 +1,649 @@
+"""`ankle-design patients`: who can use a device, the device each patient needs.
+
+Modes (exactly one):
+
+* one patient, ``--height-m H --mass-kg M --sex female|male`` (ankle limits, strength
+  fraction, arm torque optional): the device (``--design``, default the paper's) checked
+  for them (:func:`formulation.patient.check_device`: hand torque against the available arm
+  torque, factor of safety per link, the swing in the patient's window, a verdict per
+  criterion and overall), as text or one JSON object (``--json``); with ``--redesign`` also
+  the device designed for them;
+* ``--cohort FILE --out DIR``: one row per patient of a CSV file (columns id, sex, height_m,
+  mass_kg and optionally plantar_deg, dorsi_deg, strength_fraction) -> ``patients.csv``,
+  ``patients.tex`` (LaTeX table) and ``patients.json``;
+* ``--percentiles --out DIR``: the same for the NHANES 2021-2023 5th/50th/95th percentile
+  women and men (formulation/data/percentiles.csv; the same percentile of height and mass);
+* ``--sweep --out DIR``: heights x masses per sex (default 1.45-2.00 m x 40-150 kg), heat maps
+  of the device's hand-torque margin, smallest factor of safety and verdict.
+
+**Redesign.** The NLP of :mod:`formulation.problem` with objective ``torque`` (the peak
+crank torque, so the hand torque, the chain being fixed), the patient's load (F_E, r_E) and
+the target swing = total range x ``--safety-fraction`` (default 0.9), both NLP parameters:
+one :class:`solvers.ipopt.IpoptDesignSolver` is built per run and re-solved per patient
+(warm-started from the previous patient in a cohort). It starts from the paper's design and,
+if that start does not end verified, from generated starts. Every returned design is
+verified on the 0.01 deg grid (``success``); with ``window_centre`` mounting a swing of 0.9 of
+the range leaves 5 % of it on each side. The rocker is kept at least as long as the load arm
+r_E (``ProblemConfig.rocker_min_mm``, a bound): the foot's centre of mass stays on the rail.
+
+Valid input: heights in [0.5, 2.6] m, masses in [10, 400] kg, ankle limits and their sum in
+(0, 180) deg, strength fraction and safety fraction in (0, 1], arm torque in (0, 1000] N m,
+strap preload in [0, 2000] N, ``--points`` (the NLP grid) in 8..3600, ``--grid`` (per axis
+of the sweep) in 2..60, a cohort of at most 10 000 rows.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import dataclasses
+import io
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from formulation.design import Design, LinkLengths
+from formulation.grashof import require_crank_rocker
+from formulation.patient import (ANKLE_RANGE_DEG, HEIGHT_RANGE_M, LOAD_CASES, MASS_RANGE_KG, MASS_TABLES,
+                                 MOUNTINGS, SEXES, LoadModel, Patient, PatientCheck, PatientError,
+                                 check_device, design_for, percentile_table, target_swing_deg)
+from formulation.problem import MAX_POINTS, ProblemConfig
+
+from .atomic import write_text
+from .validate import UsageError, check_count, check_range, finite_float, naming, prepare_out_dir
+
+PAPER_LENGTHS_MM = (280.0, 104.0, 235.0, 164.0)
+CHECK_POINTS = 3600  # crank angles of the check (0.1 deg)
+MAX_COHORT_ROWS = 10_000
+MAX_GRID = 60
+DEFAULT_HEIGHTS_M = (1.45, 2.00)
+DEFAULT_MASSES_KG = (40.0, 150.0)
+REDESIGN_STARTS = 4
+# The paper's box is 100-300 mm; a swing of 0.9 x 35 deg needs a crank shorter than 100 mm
+# (r2 = 100, r4 = 300 mm swings about 39 deg), so the patient redesign lowers the floor.
+REDESIGN_BOUNDS_MM = (50.0, 300.0)
+
+# Patient field -> command-line option / cohort CSV column
+OPTIONS = {"height_m": "--height-m", "mass_kg": "--mass-kg", "sex": "--sex",
+           "plantarflexion_deg": "--plantar-deg", "dorsiflexion_deg": "--dorsi-deg",
+           "strength_fraction": "--strength-fraction", "arm_torque_nm": "--arm-torque-nm"}
+COLUMNS = {"id": None, "sex": "sex", "height_m": "height_m", "mass_kg": "mass_kg",
+           "plantar_deg": "plantarflexion_deg", "dorsi_deg": "dorsiflexion_deg",
+           "strength_fraction": "strength_fraction"}
+REQUIRED_COLUMNS = ("id", "sex", "height_m", "mass_kg")
+FIELD_COLUMNS = {f: c for c, f in COLUMNS.items() if f}
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    g = parser.add_argument_group("one patient")
+    g.add_argument("--height-m", type=finite_float, metavar="H",
+                   help=f"stature, m, in [{HEIGHT_RANGE_M[0]:g}, {HEIGHT_RANGE_M[1]:g}]")
+    g.add_argument("--mass-kg", type=finite_float, metavar="M",
+                   help=f"body mass, kg, in [{MASS_RANGE_KG[0]:g}, {MASS_RANGE_KG[1]:g}]")
+    g.add_argument("--sex", choices=SEXES, help="sets the segment data and the default arm torque")
+    g.add_argument("--plantar-deg", type=finite_float, default=50.0, metavar="P",
+                   help="plantarflexion limit from neutral, deg, in (0, 180) (default: %(default)s, the paper's)")
+    g.add_argument("--dorsi-deg", type=finite_float, default=30.0, metavar="D",
+                   help="dorsiflexion limit from neutral, deg, in (0, 180); P + D < 180 (default: %(default)s)")
+    g.add_argument("--strength-fraction", type=finite_float, default=1.0, metavar="F",
+                   help="fraction of the healthy arm torque available, in (0, 1] (a paretic arm: often "
+                        "0.4-0.8) (default: %(default)s)")
+    g.add_argument("--arm-torque-nm", type=finite_float, default=None, metavar="NM",
+                   help="healthy arm torque at the hand, N m, in (0, 1000] (default: the paper's 71 for men, "
+                        "33 for women)")
+    d = parser.add_argument_group("device and load")
+    d.add_argument("--design", nargs=4, type=finite_float, default=list(PAPER_LENGTHS_MM),
+                   metavar=("R1", "R2", "R3", "R4"),
+                   help="the device's link lengths, mm, a crank-rocker (default: the paper's %(default)s)")
+    d.add_argument("--load-case", choices=LOAD_CASES, default="foot_shank",
+                   help="what rests on the rail (default: %(default)s, the paper's leg weight)")
+    d.add_argument("--masses", choices=MASS_TABLES, default="winter",
+                   help="segment mass fractions: Winter (both sexes) or de Leva 1996 (per sex) "
+                        "(default: %(default)s)")
+    d.add_argument("--strap-preload-n", type=finite_float, default=0.0, metavar="N",
+                   help="extra downward force at the foot, N, in [0, 2000] (default: %(default)s)")
+    d.add_argument("--mounting", choices=MOUNTINGS, default="window_centre",
+                   help="where the swing sits in the patient's window: its middle at the window's middle "
+                        "(the foot plate set per patient) or at neutral (default: %(default)s)")
+    r = parser.add_argument_group("redesign")
+    r.add_argument("--redesign", action="store_true", help="also design a device for the patient(s) (IPOPT)")
+    r.add_argument("--safety-fraction", type=finite_float, default=0.9, metavar="S",
+                   help="target swing = (P + D) * S, S in (0, 1] (default: %(default)s)")
+    r.add_argument("--bounds-mm", nargs=2, type=finite_float, default=list(REDESIGN_BOUNDS_MM), metavar=("LO", "HI"),
+                   help="link-length box of the redesign, mm, in (0, 2000] (default: %(default)s; the paper's "
+                        "100 mm floor cannot swing less than about 39 deg with links up to 300 mm)")
+    r.add_argument("--points", type=int, default=360,
+                   help=f"crank angles of the NLP grid, 8..{MAX_POINTS} (default: %(default)s)")
+    m = parser.add_argument_group("many patients")
+    mode = m.add_mutually_exclusive_group()
+    mode.add_argument("--cohort", metavar="FILE", help="a CSV file of patients (columns: id, sex, height_m, "
+                      "mass_kg; optional plantar_deg, dorsi_deg, strength_fraction)")
+    mode.add_argument("--percentiles", action="store_true",
+                      help="the NHANES 2021-2023 5th/50th/95th percentile women and men")
+    mode.add_argument("--sweep", action="store_true", help="heights x masses per sex: heat maps")
+    m.add_argument("--heights-m", nargs=2, type=finite_float, default=list(DEFAULT_HEIGHTS_M), metavar=("LO", "HI"),
+                   help="sweep heights, m (default: %(default)s)")
+    m.add_argument("--masses-kg", nargs=2, type=finite_float, default=list(DEFAULT_MASSES_KG), metavar=("LO", "HI"),
+                   help="sweep masses, kg (default: %(default)s)")
+    m.add_argument("--grid", type=int, default=12, help=f"sweep points per axis, 2..{MAX_GRID} (default: %(default)s)")
+    m.add_argument("--out", metavar="DIR", help="output directory (with --cohort, --percentiles, --sweep)")
+    parser.add_argument("--json", action="store_true", help="print JSON (one object for one patient)")
+
+
+# --- patients from options and rows ------------------------------------------------------------
+
+def _field_in(message: str) -> str | None:
+    for f in sorted(OPTIONS, key=len, reverse=True):
+        if message.startswith(f"Patient.{f}"):
+            return f
+    if message.startswith("Patient.plantarflexion_deg + dorsiflexion_deg"):
+        return "plantarflexion_deg"
+    return None
+
+
+def make_patient(values: dict, where) -> Patient:
+    """``Patient(**values)``; a bad value re-raised as UsageError prefixed by ``where(field)``."""
+    try:
+        return Patient(**values)
+    except PatientError as exc:
+        raise UsageError(f"{where(_field_in(str(exc)))}: {exc}") from None
+
+
+def patient_from_args(args) -> Patient:
+    missing = [o for o, v in (("--height-m", args.height_m), ("--mass-kg", args.mass_kg), ("--sex", args.sex))
+               if v is None]
+    if missing:
+        raise UsageError(f"{', '.join(missing)}: missing; one patient needs --height-m H --mass-kg M "
+                         "--sex female|male (or use --cohort, --percentiles or --sweep)")
+    values = {"height_m": args.height_m, "mass_kg": args.mass_kg, "sex": args.sex,
+              "plantarflexion_deg": args.plantar_deg, "dorsiflexion_deg": args.dorsi_deg,
+              "strength_fraction": args.strength_fraction, "arm_torque_nm": args.arm_torque_nm}
+    return make_patient(values, lambda f: OPTIONS.get(f, "patient"))
+
+
+def _cell_number(text: str, where: str, column: str, valid: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise UsageError(f"{where}, column {column} = {text!r}: expected a number, {valid}") from None
+    if not math.isfinite(v):
+        raise UsageError(f"{where}, column {column} = {text!r}: expected a finite number, {valid}")
+    return v
+
+
+_VALID = {"height_m": f"in [{HEIGHT_RANGE_M[0]:g}, {HEIGHT_RANGE_M[1]:g}] m",
+          "mass_kg": f"in [{MASS_RANGE_KG[0]:g}, {MASS_RANGE_KG[1]:g}] kg",
+          "plantar_deg": f"in ({ANKLE_RANGE_DEG[0]:g}, {ANKLE_RANGE_DEG[1]:g}) deg",
+          "dorsi_deg": f"in ({ANKLE_RANGE_DEG[0]:g}, {ANKLE_RANGE_DEG[1]:g}) deg",
+          "strength_fraction": "in (0, 1]"}
+
+
+def read_cohort(path, option: str = "--cohort") -> list[tuple[str, Patient]]:
+    """(id, Patient) per row of a cohort CSV; UsageError naming the row, column and what is valid."""
+    path = Path(path)
+    head = f"{option} = {str(path)!r}"
+    if path.is_dir():
+        raise UsageError(f"{head}: is a directory; expected a CSV file")
+    try:
+        text = path.read_text(encoding="utf-8-sig")
+    except FileNotFoundError:
+        raise UsageError(f"{head}: not found; expected a CSV file") from None
+    except UnicodeDecodeError:
+        raise UsageError(f"{head}: not UTF-8 text; expected a CSV file") from None
+    except OSError as exc:
+        raise UsageError(f"{head}: cannot be read ({exc.strerror or type(exc).__name__}); expected a CSV file") from None
+    reader = csv.DictReader(io.StringIO(text))
+    header = [h.strip() for h in (reader.fieldnames or [])]
+    expected = (f"expected columns {', '.join(REQUIRED_COLUMNS)} and optionally "
+                f"{', '.join(c for c in COLUMNS if c not in REQUIRED_COLUMNS)}")
+    missing = [c for c in REQUIRED_COLUMNS if c not in header]
+    unknown = [c for c in header if c not in COLUMNS]
+    if missing or unknown:
+        what = "; ".join(([f"missing column(s) {', '.join(missing)}"] if missing else [])
+                         + ([f"unknown column(s) {', '.join(repr(u) for u in unknown)}"] if unknown else []))
+        raise UsageError(f"{head}: {what}; {expected}")
+    if len(set(header)) != len(header):
+        raise UsageError(f"{head}: a column repeats in the header {header}; {expected}")
+    reader.fieldnames = header
+    out, seen = [], set()
+    for i, row in enumerate(reader, start=2):  # line 1 is the header
+        if len(out) >= MAX_COHORT_ROWS:
+            raise UsageError(f"{head}: more than {MAX_COHORT_ROWS} rows; expected at most {MAX_COHORT_ROWS}")
+        if None in row:
+            raise UsageError(f"{head}: row {i} has {len(header) + len(row[None])} values; expected {len(header)}, "
+                             f"one per column")
+        if all((v or "").strip() == "" for v in row.values()):
+            continue
+        where = f"{head}: row {i}"
+        pid = (row.get("id") or "").strip()
+        if not pid:
+            raise UsageError(f"{where}, column id = '': expected a non-empty identifier")
+        if pid in seen:
+            raise UsageError(f"{where}, column id = {pid!r}: repeats an earlier row; expected unique ids")
+        seen.add(pid)
+        sex = (row.get("sex") or "").strip().lower()
+        if sex not in SEXES:
+            raise UsageError(f"{where}, column sex = {row.get('sex')!r}: expected one of {', '.join(SEXES)}")
+        values = {"sex": sex}
+        for column, fld in COLUMNS.items():
+            if fld is None or fld == "sex":
+                continue
+            cell = (row.get(column) or "").strip()
+            if cell == "":
+                if column in REQUIRED_COLUMNS:
+                    raise UsageError(f"{where}, column {column} = '': expected a number, {_VALID[column]}")
+                continue
+            values[fld] = _cell_number(cell, where, column, _VALID[column])
+        out.append((pid, make_patient(values, lambda f, w=where: f"{w}, column {FIELD_COLUMNS.get(f, f)}")))
+    if not out:
+        raise UsageError(f"{head}: no patients; expected a header and at least one row")
+    return out
+
+
+def percentile_cohort() -> list[tuple[str, Patient]]:
+    """The NHANES percentile patients: the same percentile of height and of mass, per sex."""
+    t = percentile_table()
+    out = []
+    for sex in SEXES:
+        for pct in sorted({k[2] for k in t if k[1] == sex}):
+            out.append((f"{sex}-p{pct}", Patient(height_m=t[("height_m", sex, pct)].value,
+                                                 mass_kg=t[("mass_kg", sex, pct)].value, sex=sex)))
+    return out
+
+
+# --- prepare / execute -------------------------------------------------------------------------
+
+@dataclasses.dataclass(frozen=True)
+class Prepared:
+    mode: str  # "one", "cohort", "percentiles", "sweep"
+    design: Design
+    model: LoadModel
+    patients: tuple = ()  # (id, Patient)
+    out_dir: Path | None = None
+
+
+def _design(args) -> Design:
+    with naming("--design"):
+        lengths = require_crank_rocker(LinkLengths.from_mm(*args.design))
+    return Design(lengths=lengths)
+
+
+def _check_sweep_axis(option: str, pair, lo: float, hi: float, unit: str) -> tuple[float, float]:
+    for v in pair:
+        check_range(option, v, lo, hi, unit)
+    if not pair[0] < pair[1]:
+        raise UsageError(f"{option} = {pair[0]:g} {pair[1]:g} {unit}: expected LO < HI, both in [{lo:g}, {hi:g}] {unit}")
+    return tuple(pair)
+
+
+def prepare(args) -> Prepared:
+    """Every check of the input; the output directory last."""
+    check_count("--points", args.points, 8, MAX_POINTS, "crank angles of the NLP grid")
+    check_count("--grid", args.grid, 2, MAX_GRID, "sweep points per axis")
+    with naming("--bounds-mm"):
+        ProblemConfig(objective="torque", points=args.points, lower_mm=args.bounds_mm[0], upper_mm=args.bounds_mm[1])
+    check_range("--safety-fraction", args.safety_fraction, 0.0, 1.0, "", lo_open=True,
+                why="target swing = (P + D) * S")
+    with naming("--strap-preload-n"):
+        model = LoadModel(case=args.load_case, masses=args.masses, strap_preload_n=args.strap_preload_n)
+    design = _design(args)
+    many = args.cohort is not None or args.percentiles or args.sweep
+    if not many:
+        if args.out is not None:
+            raise UsageError(f"--out = {args.out!r}: only with --cohort, --percentiles or --sweep")
+        patient = patient_from_args(args)
+        return Prepared("one", design, model, (("patient", patient),))
+    given = [o for o, v in (("--height-m", args.height_m), ("--mass-kg", args.mass_kg), ("--sex", args.sex))
+             if v is not None]
+    if given:
+        raise UsageError(f"{', '.join(given)}: one-patient options, not with --cohort, --percentiles or --sweep")
+    if args.out is None:
+        raise UsageError("--out: missing; --cohort, --percentiles and --sweep write files into --out DIR")
+    if args.sweep:
+        _check_sweep_axis("--heights-m", args.heights_m, *HEIGHT_RANGE_M, "m")
+        _check_sweep_axis("--masses-kg", args.masses_kg, *MASS_RANGE_KG, "kg")
+        if args.redesign:
+            raise UsageError("--redesign: not with --sweep (the sweep checks one device)")
+        base = {"plantarflexion_deg": args.plantar_deg, "dorsiflexion_deg": args.dorsi_deg,
+                "strength_fraction": args.strength_fraction, "arm_torque_nm": args.arm_torque_nm}
+        make_patient({"height_m": 1.7, "mass_kg": 70.0, "sex": "male", **base}, lambda f: OPTIONS.get(f, "patient"))
+        patients, mode = (), "sweep"
+    elif args.cohort is not None:
+        patients, mode = tuple(read_cohort(args.cohort)), "cohort"
+    else:
+        patients, mode = tuple(percentile_cohort()), "percentiles"
+    out = prepare_out_dir(args.out)
+    return Prepared(mode, design, model, patients, out)
+
+
+def _solver(args):
+    from solvers.ipopt import IpoptDesignSolver
+
+    return IpoptDesignSolver(ProblemConfig(objective="torque", points=args.points, lower_mm=args.bounds_mm[0],
+                                           upper_mm=args.bounds_mm[1]), prepare_warm_start=True)
+
+
+def redesign(patient: Patient, solver, model: LoadModel, safety_fraction: float = 0.9,
+             base: Design | None = None, mounting: str = "window_centre", warm=None) -> dict:
+    """The device designed for ``patient`` (module docstring) as a JSON-ready dict."""
+    from solvers.multistart import best_of_starts
+
+    design = design_for(patient, base, model)
+    config = dataclasses.replace(solver.config, target_range_deg=target_swing_deg(patient, safety_fraction),
+                                 rocker_min_mm=min(1000.0 * design.load.arm_m, solver.config.upper_mm))
+    res = solver.solve(PAPER_LENGTHS_MM, config=config, design=design, warm_start=warm)
+    if not res.success:
+        res = best_of_starts(solver, config, design, n_starts=REDESIGN_STARTS)
+    out = {"success": bool(res.success), "status": res.status, "message": res.message,
+           "target_range_deg": config.target_range_deg, "lengths_mm": [float(v) for v in res.x],
+           "rocker_range_deg": res.rocker_range_deg, "max_violation": res.max_violation,
+           "max_input_torque_nm": None, "hand_torque_nm": None, "verdict": None}
+    try:
+        lengths = require_crank_rocker(LinkLengths.from_mm(*res.x))
+    except ValueError:
+        return out | {"_result": res}
+    chk = check_device(patient, dataclasses.replace(base or Design(), lengths=lengths), model, mounting, CHECK_POINTS)
+    out.update(max_input_torque_nm=chk.max_input_torque_nm, hand_torque_nm=chk.hand_torque_nm,
+               torque_margin=chk.torque_margin, min_factor_of_safety=chk.min_factor_of_safety,
+               verdict=chk.verdict)
+    return out | {"_result": res}
+
+
+def check_summary(check: PatientCheck) -> dict:
+    """The one-patient JSON object (without ``redesign``)."""
+    p, rc = check.patient, check.range
+    return {
+        "patient": dataclasses.asdict(p),
+        "lengths_mm": check.design.lengths.as_mm(),
+        "load_n": check.design.load.force_n,
+        "load_arm_mm": 1000.0 * check.design.load.arm_m,
+        "max_input_torque_nm": check.max_input_torque_nm,
+        "hand_torque_nm": check.hand_torque_nm,
+        "available_arm_torque_nm": check.available_arm_torque_nm,
+        "torque_margin": check.torque_margin,
+        "max_stress_mpa": {k: v / 1e6 for k, v in check.max_stress_pa.items()},
+        "factor_of_safety": check.factor_of_safety,
+        "min_factor_of_safety": check.min_factor_of_safety,
+        "required_factor_of_safety": check.design.safety_factor,
+        "weakest_link": check.weakest_link,
+        "device_swing_deg": rc.swing_deg,
+        "patient_rom_deg": p.rom_deg,
+        "mid_swing_ankle_deg": rc.centre_deg,
+        "plantar_reach_deg": rc.plantar_reach_deg,
+        "dorsi_reach_deg": rc.dorsi_reach_deg,
+        "plantar_margin_deg": rc.plantar_margin_deg,
+        "dorsi_margin_deg": rc.dorsi_margin_deg,
+        "range_exceeded": rc.exceeded,
+        "load_on_rocker": check.load_on_rocker,
+        "verdict": check.verdict,
+    }
+
+
+def _print_one(s: dict) -> None:
+    p, v = s["patient"], s["verdict"]
+    print(f"patient               {p['height_m']:g} m, {p['mass_kg']:g} kg, {p['sex']}, ankle "
+          f"{p['plantarflexion_deg']:g} plantar / {p['dorsiflexion_deg']:g} dorsi deg, strength "
+          f"{p['strength_fraction']:g}")
+    print(f"device r1..r4         {' / '.join(f'{x:.2f}' for x in s['lengths_mm'])} mm")
+    print(f"load F_E              {s['load_n']:.2f} N at r_E = {s['load_arm_mm']:.1f} mm, down")
+    print(f"torque                {s['max_input_torque_nm']:.3f} N m crank, {s['hand_torque_nm']:.3f} N m hand, "
+          f"available {s['available_arm_torque_nm']:.1f} N m: margin x{s['torque_margin']:.1f}  [{v['torque']}]")
+    print(f"stress                min factor of safety {s['min_factor_of_safety']:.1f} ({s['weakest_link']}), "
+          f"required {s['required_factor_of_safety']:g}  [{v['stress']}]")
+    side = f", past the {s['range_exceeded']} limit" if s["range_exceeded"] else ""
+    fit = "on the rocker" if s["load_on_rocker"] else "BEYOND the rocker's end"
+    print(f"range                 swing {s['device_swing_deg']:.2f} deg for a {s['patient_rom_deg']:g} deg window: "
+          f"{s['plantar_reach_deg']:.2f} plantar / {s['dorsi_reach_deg']:.2f} dorsi{side}  [{v['range']}]")
+    print(f"fit                   r_E = {s['load_arm_mm']:.1f} mm, rocker {s['lengths_mm'][3]:.1f} mm: {fit}  [{v['fit']}]")
+    print(f"verdict               {v['overall']}")
+    rd = s.get("redesign")
+    if rd:
+        ok = "verified" if rd["success"] else f"NOT verified ({rd['status']})"
+        print(f"redesign              {' / '.join(f'{x:.2f}' for x in rd['lengths_mm'])} mm, swing "
+              f"{rd['rocker_range_deg']:.4f} deg (target {rd['target_range_deg']:.4f}), {ok}")
+        if rd["hand_torque_nm"] is not None:
+            print(f"                      {rd['max_input_torque_nm']:.3f} N m crank, {rd['hand_torque_nm']:.3f} N m "
+                  f"hand, verdict {rd['verdict']['overall']}")
+
+
+def _jsonable(obj):
+    if isinstance(obj, dict):
+        return {k: _jsonable(v) for k, v in obj.items() if not k.startswith("_")}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, (float, np.floating)):
+        return float(obj) if math.isfinite(obj) else None
+    return obj
+
+
+def evaluate(patients, prepared: Prepared, args, solver=None) -> list[dict]:
+    """check_summary (+ redesign) per (id, patient)."""
+    rows, warm = [], None
+    for pid, patient in patients:
+        s = {"id": pid, **check_summary(check_device(patient, prepared.design, prepared.model, args.mounting,
+                                                     CHECK_POINTS))}
+        if solver is not None:
+            rd = redesign(patient, solver, prepared.model, args.safety_fraction, prepared.design, args.mounting, warm)
+            warm = rd["_result"] if rd["success"] else warm
+            s["redesign"] = rd
+        rows.append(s)
+    return rows
+
+
+CSV_COLUMNS = ("id", "sex", "height_m", "mass_kg", "plantar_deg", "dorsi_deg", "strength_fraction", "load_n",
+               "load_arm_mm", "max_input_torque_nm", "hand_torque_nm", "available_arm_torque_nm", "torque_margin",
+               "min_factor_of_safety", "weakest_link", "device_swing_deg", "patient_rom_deg", "plantar_margin_deg",
+               "dorsi_margin_deg", "range_exceeded", "verdict_torque", "verdict_stress", "verdict_range",
+               "verdict_fit", "verdict_overall")
+REDESIGN_COLUMNS = ("redesign_success", "redesign_r1_mm", "redesign_r2_mm", "redesign_r3_mm", "redesign_r4_mm",
+                    "redesign_rocker_range_deg", "redesign_max_input_torque_nm", "redesign_hand_torque_nm",
+                    "redesign_verdict")
+
+
+def flat_row(s: dict) -> dict:
+    p = s["patient"]
+    row = {"id": s["id"], "sex": p["sex"], "height_m": p["height_m"], "mass_kg": p["mass_kg"],
+           "plantar_deg": p["plantarflexion_deg"], "dorsi_deg": p["dorsiflexion_deg"],
+           "strength_fraction": p["strength_fraction"],
+           **{k: s[k] for k in CSV_COLUMNS if k in s}, "range_exceeded": s["range_exceeded"] or "",
+           **{f"verdict_{k}": v for k, v in s["verdict"].items()}}
+    rd = s.get("redesign")
+    if rd:
+        row.update({"redesign_success": rd["success"], "redesign_rocker_range_deg": rd["rocker_range_deg"],
+                    "redesign_max_input_torque_nm": rd["max_input_torque_nm"],
+                    "redesign_hand_torque_nm": rd["hand_torque_nm"],
+                    "redesign_verdict": (rd["verdict"] or {}).get("overall", "")})
+        row.update({f"redesign_r{i + 1}_mm": v for i, v in enumerate(rd["lengths_mm"])})
+    return row
+
+
+def write_rows_csv(path: Path, rows: list[dict], columns) -> Path:
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=list(columns), extrasaction="ignore", lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: ("" if v is None else v) for k, v in r.items()})
+    return write_text(path, buf.getvalue())
+
+
+TEX_COLUMNS = [("id", "Patient"), ("height_m", "Height (m)"), ("mass_kg", "Mass (kg)"), ("load_n", "F_E (N)"),
+               ("load_arm_mm", "r_E (mm)"), ("hand_torque_nm", "Hand torque (N m)"),
+               ("available_arm_torque_nm", "Available (N m)"), ("torque_margin", "Torque margin"),
+               ("min_factor_of_safety", "Min. FoS"), ("patient_rom_deg", "ROM (°)"),
+               ("verdict_overall", "Verdict")]
+TEX_FORMATS = {"height_m": ".3f", "mass_kg": ".1f", "load_n": ".1f", "load_arm_mm": ".1f", "hand_torque_nm": ".3f",
+               "available_arm_torque_nm": ".1f", "torque_margin": ".1f", "min_factor_of_safety": ".1f",
+               "patient_rom_deg": ".0f", "redesign_hand_torque_nm": ".3f", "redesign_rocker_range_deg": ".2f"}
+
+
+def write_table_tex(path: Path, flat: list[dict], caption: str, label: str, redesigned: bool) -> Path:
+    from .latex import write_table
+
+    columns = list(TEX_COLUMNS)
+    if redesigned:
+        columns += [("redesign_rocker_range_deg", "Redesign swing (°)"),
+                    ("redesign_hand_torque_nm", "Redesign hand torque (N m)")]
+    keys = {k for k, _ in columns}
+    return write_table(flat, columns, path, caption, label, {k: v for k, v in TEX_FORMATS.items() if k in keys})
+
+
+def write_cohort(out: Path, name: str, rows: list[dict], caption: str, redesigned: bool) -> list[Path]:
+    flat = [flat_row(r) for r in rows]
+    cols = CSV_COLUMNS + (REDESIGN_COLUMNS if redesigned else ())
+    return [write_rows_csv(out / f"{name}.csv", flat, cols),
+            write_table_tex(out / f"{name}.tex", flat, caption, f"tab:{name}", redesigned),
+            write_text(out / f"{name}.json", json.dumps(_jsonable(rows), indent=1) + "\n")]
+
+
+COHORT_CAPTION = ("The device {device} checked for each patient: leg load F_E at r_E from O4, the peak hand "
+                  "torque through the 11:33 chain against the available arm torque (margin = available / "
+                  "needed), the smallest factor of safety of the links (required {fos:g}), the patient's ankle "
+                  "range of motion and the overall verdict (torque, stress and range of motion).")
+
+
+def _device_text(design: Design) -> str:
+    return " / ".join(f"{v:g}" for v in design.lengths.as_mm()) + " mm"
+
+
+# --- the population sweep ----------------------------------------------------------------------
+
+def sweep(design: Design, model: LoadModel, heights_m, masses_kg, base: dict, mounting: str,
+          points: int = CHECK_POINTS) -> dict:
+    """{sex: {"torque_margin", "min_factor_of_safety", "verdict" (codes): 2-D arrays [mass, height]}}."""
+    out = {}
+    for sex in SEXES:
+        shape = (len(masses_kg), len(heights_m))
+        margin, fos, code = np.empty(shape), np.empty(shape), np.empty(shape, dtype=int)
+        for i, m in enumerate(masses_kg):
+            for j, h in enumerate(heights_m):
+                c = check_device(Patient(height_m=float(h), mass_kg=float(m), sex=sex, **base), design, model,
+                                 mounting, points)
+                margin[i, j], fos[i, j] = c.torque_margin, c.min_factor_of_safety
+                code[i, j] = verdict_code(c.verdict)
+        out[sex] = {"torque_margin": margin, "min_factor_of_safety": fos, "verdict": code}
+    return out
+
+
+CRITERIA = ("range", "torque", "stress", "fit")
+VERDICT_LABELS = ("pass", *(f"fail: {c}" for c in CRITERIA), "fail: several")
+
+
+def verdict_code(v: dict) -> int:
+    failed = [k for k in CRITERIA if v[k] == "fail"]
+    if not failed:
+        return 0
+    return len(CRITERIA) + 1 if len(failed) > 1 else 1 + CRITERIA.index(failed[0])
+
+
+def plot_heat_maps(heights_m, masses_kg, grids: dict, quantity: str, stem, *, title: str, dpi: int = 150,
+                   nhanes: bool = True) -> list[Path]:
+    """One panel per sex of ``grids[sex][quantity]`` over height x mass; png + pdf."""
+    from matplotlib.colors import BoundaryNorm, ListedColormap
+
+    from .figures import _figure, save_figure
+
+    fig = _figure(9.0, 3.8)
+    axes = fig.subplots(1, len(grids), sharey=True)
+    dh, dm = (heights_m[-1] - heights_m[0]) / (len(heights_m) - 1), (masses_kg[-1] - masses_kg[0]) / (len(masses_kg) - 1)
+    ext = [heights_m[0] - dh / 2, heights_m[-1] + dh / 2, masses_kg[0] - dm / 2, masses_kg[-1] + dm / 2]
+    if quantity == "verdict":
+        cmap = ListedColormap(["tab:green", "tab:orange", "tab:red", "tab:purple", "tab:brown", "0.3"])
+        norm = BoundaryNorm(np.arange(-0.5, len(VERDICT_LABELS)), cmap.N)
+    else:
+        cmap, norm = "viridis", None
+    t = percentile_table() if nhanes else {}
+    for ax, (sex, g) in zip(np.atleast_1d(axes), grids.items()):
+        im = ax.imshow(g[quantity], origin="lower", aspect="auto", extent=ext, cmap=cmap, norm=norm,
+                       interpolation="nearest")
+        if t:
+            for pct in (5, 50, 95):
+                ax.plot(t[("height_m", sex, pct)].value, t[("mass_kg", sex, pct)].value, "w^", ms=6, mec="k",
+                        label="NHANES 5th/50th/95th" if pct == 5 else None)
+        ax.set_title(sex)
+        if t:
+            ax.legend(loc="upper left", fontsize="small")
+        ax.set_xlabel("height (m)")
+        if quantity != "verdict":
+            fig.colorbar(im, ax=ax)
+    np.atleast_1d(axes)[0].set_ylabel("body mass (kg)")
+    if quantity == "verdict":
+        cb = fig.colorbar(im, ax=list(np.atleast_1d(axes)), ticks=range(len(VERDICT_LABELS)))
+        cb.ax.set_yticklabels(VERDICT_LABELS)
+    fig.suptitle(title)
+    return save_figure(fig, stem, dpi=dpi)
+
+
+SWEEP_TITLES = {"torque_margin": "hand-torque margin (available / needed)",
+                "min_factor_of_safety": "smallest factor of safety of the links",
+                "verdict": "verdict"}
+
+
+def write_sweep(out: Path, design: Design, model: LoadModel, args, dpi: int = 150) -> dict:
+    heights = np.linspace(*args.heights_m, args.grid)
+    masses = np.linspace(*args.masses_kg, args.grid)
+    base = {"plantarflexion_deg": args.plantar_deg, "dorsiflexion_deg": args.dorsi_deg,
+            "strength_fraction": args.strength_fraction, "arm_torque_nm": args.arm_torque_nm}
+    grids = sweep(design, model, heights, masses, base, args.mounting)
+    rows = []
+    for sex, g in grids.items():
+        for i, m in enumerate(masses):
+            for j, h in enumerate(heights):
+                rows.append({"sex": sex, "height_m": h, "mass_kg": m, "torque_margin": g["torque_margin"][i, j],
+                             "min_factor_of_safety": g["min_factor_of_safety"][i, j],
+                             "verdict": VERDICT_LABELS[g["verdict"][i, j]]})
+    paths = [write_rows_csv(out / "sweep.csv", rows, rows[0].keys())]
+    for q, title in SWEEP_TITLES.items():
+        paths += plot_heat_maps(heights, masses, grids, q, out / f"sweep_{q}",
+                                title=f"{_device_text(design)}: {title}", dpi=dpi)
+    return {"paths": paths, "grids": grids, "heights_m": heights, "masses_kg": masses}
+
+
+def execute(args, prepared: Prepared) -> int:
+    if prepared.mode == "sweep":
+        res = write_sweep(prepared.out_dir, prepared.design, prepared.model, args)
+        summary = {sex: {k: [float(np.min(v)), float(np.max(v))] for k, v in g.items() if k != "verdict"}
+                   | {"all_pass": bool(np.all(g["verdict"] == 0))} for sex, g in res["grids"].items()}
+        if args.json:
+            print(json.dumps({"files": [str(p) for p in res["paths"]], "summary": summary}))
+        else:
+            for sex, s in summary.items():
+                print(f"{sex:7s} torque margin {s['torque_margin'][0]:.1f}..{s['torque_margin'][1]:.1f}, min factor "
+                      f"of safety {s['min_factor_of_safety'][0]:.1f}..{s['min_factor_of_safety'][1]:.1f}, "
+                      f"{'all pass' if s['all_pass'] else 'some fail'}")
+            print(f"wrote {len(res['paths'])} files in {prepared.out_dir}")
+        return 0
+    solver = _solver(args) if args.redesign else None
+    rows = evaluate(prepared.patients, prepared, args, solver)
+    failed_redesign = any(not r["redesign"]["success"] for r in rows if "redesign" in r)
+    if prepared.mode == "one":
+        s = {k: v for k, v in rows[0].items() if k != "id"}
+        if args.json:
+            print(json.dumps(_jsonable(s)))
+        else:
+            _print_one(s)
+        return 1 if failed_redesign else 0
+    name = "patients" if prepared.mode == "cohort" else "percentiles"
+    caption = COHORT_CAPTION.format(device=_device_text(prepared.design), fos=prepared.design.safety_factor)
+    if prepared.mode == "percentiles":
+        caption += (" Patients: NHANES 2021-2023 adults, the same percentile of height and mass (a convention, "
+                    "not a joint percentile).")
+    paths = write_cohort(prepared.out_dir, name, rows, caption, solver is not None)
+    if args.json:
+        print(json.dumps(_jsonable(rows)))
+    else:
+        for r in rows:
+            print(f"{r['id']:14s} hand {r['hand_torque_nm']:.3f} N m (x{r['torque_margin']:.1f}), FoS "
+                  f"{r['min_factor_of_safety']:.1f}, swing {r['device_swing_deg']:.1f}/{r['patient_rom_deg']:g} deg: "
+                  f"{r['verdict']['overall']}")
+        print(f"wrote {', '.join(str(p) for p in paths)}")
+    if failed_redesign:
+        print(f"ankle-design patients: error: a redesign did not end verified (see {paths[0]})", file=sys.stderr)
+    return 1 if failed_redesign else 0
+
+
+def main(argv=None) -> int:
+    from .cli import main as cli_main
+
+    return cli_main(["patients", *(sys.argv[1:] if argv is None else argv)])
