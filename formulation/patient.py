@@ -100,6 +100,9 @@ MASS_RANGE_KG = (10.0, 400.0)
 ANKLE_RANGE_DEG = (0.0, 180.0)  # open at both ends, each side and their sum
 MAX_ARM_TORQUE_NM = 1000.0  # over ten times the strongest healthy arm of the paper's ref. 33
 MAX_PRELOAD_N = 2000.0
+# r_E <= r4 up to 1 um: IPOPT meets an active length bound only to its bound relaxation
+# (about 1e-8 relative), and no fitter places a foot to a micrometre
+FIT_TOLERANCE_M = 1e-6
 
 DATA_PACKAGE = "formulation"
 SEGMENTS_FILE = "data/segments.csv"
@@ -335,7 +338,7 @@ class PatientCheck:
     def load_on_rocker(self) -> bool:
         """r_E <= r4: the foot's centre of mass is on the rail (the paper's Figure 5 puts F_E on
         the rocker's adjustment rail). The NLP has no such row: a redesign can fail it."""
-        return self.design.load.arm_m <= self.design.lengths.rocker_m
+        return self.design.load.arm_m <= self.design.lengths.rocker_m + FIT_TOLERANCE_M
 
     @property
     def verdict(self) -> dict:
