@@ -647,3 +647,47 @@ def main(argv=None) -> int:
     from .cli import main as cli_main
 
     return cli_main(["patients", *(sys.argv[1:] if argv is None else argv)])
+
+
+# --- the reproduce section ---------------------------------------------------------------------
+
+def reproduce_section(ctx) -> None:
+    """The paper's subject, the NHANES percentile patients and one heat map, for the
+    configured design (a coarser sweep under ``--quick``)."""
+    design = dataclasses.replace(Design(), lengths=ctx.config.design.lengths)
+    model = LoadModel()
+    subject = check_summary(check_device(Patient.paper_subject(), design, model))
+    rows = [{"id": "paper subject", **subject}]
+    rows += [{"id": pid, **check_summary(check_device(p, design, model))} for pid, p in percentile_cohort()]
+    flat = [flat_row(r) for r in rows]
+    ctx.table("patients_percentiles", flat, TEX_COLUMNS,
+              COHORT_CAPTION.format(device=_device_text(design), fos=design.safety_factor)
+              + " Rows: the paper's 1.80 m, 150 kg subject (a man), then NHANES 2021-2023 adults with the "
+                "same percentile of height and mass (a convention, not a joint percentile); ankle window "
+                "50/30 deg, full strength, Winter's foot + shank weight at the foot's centre of mass with "
+                "the heel at O4.",
+              {k: v for k, v in TEX_FORMATS.items() if k in dict(TEX_COLUMNS)})
+    grid = 5 if ctx.config.quick else 12
+    heights, masses = np.linspace(*DEFAULT_HEIGHTS_M, grid), np.linspace(*DEFAULT_MASSES_KG, grid)
+    grids = sweep(design, model, heights, masses, {}, "window_centre", points=720 if ctx.config.quick else CHECK_POINTS)
+    ctx.figure("patients_torque_margin",
+               f"Hand-torque margin (available arm torque / peak hand torque through the 11:33 chain) of the "
+               f"device {_device_text(design)} over heights {DEFAULT_HEIGHTS_M[0]:g}-{DEFAULT_HEIGHTS_M[1]:g} m "
+               f"and masses {DEFAULT_MASSES_KG[0]:g}-{DEFAULT_MASSES_KG[1]:g} kg ({grid} x {grid} per sex; "
+               "71 / 33 N m for men / women at full strength). Triangles: NHANES 5th/50th/95th percentile.",
+               lambda stem: plot_heat_maps(heights, masses, grids, "torque_margin", stem,
+                                           title="hand-torque margin", dpi=ctx.dpi))
+    worst = {sex: float(np.min(g["torque_margin"])) for sex, g in grids.items()}
+    ctx.bullets([
+        f"The paper's subject: F_E = {subject['load_n']:.2f} N at r_E = {subject['load_arm_mm']:.1f} mm (heel at "
+        f"O4, load at the foot's centre of mass) gives {subject['max_input_torque_nm']:.2f} N m on the crank, "
+        f"not the paper's 3.82 N m (which any F_E r_E = 7.532 N m gives, docs/MODEL.md); "
+        f"{subject['hand_torque_nm']:.2f} N m at the hand against 71 N m available.",
+        f"Smallest hand-torque margin over the sweep: {worst['female']:.1f} (women), {worst['male']:.1f} (men): "
+        "at full strength torque never limits who can use the paper's device; neither does stress "
+        f"(smallest factor of safety {min(float(np.min(g['min_factor_of_safety'])) for g in grids.values()):.1f}). "
+        "The range of motion does: the swing of "
+        f"{subject['device_swing_deg']:.2f} deg is unsafe for any patient whose ankle window is smaller.",
+    ])
+    ctx.summary.update({"paper_subject": _jsonable(subject), "min_torque_margin": worst,
+                        "sweep_grid": grid, "percentile_rows": len(rows) - 1})

@@ -520,6 +520,7 @@ SECTIONS: list[Section] = [
     Section("nlp_vs_de", "The NLP against differential evolution", "studies.compare:reproduce_section"),
     Section("robustness", "Robustness: how reliably each solver reaches a verified optimum",
             "studies.robustness:reproduce_section"),
+    Section("patients", "Patients: who can use the device (issue 10)", "studies.patients:reproduce_section"),
 ]
 
 

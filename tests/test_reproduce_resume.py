@@ -20,6 +20,8 @@ from studies.config import ReproduceConfig
 from studies.provenance import code_version, file_digest
 
 QUICK = ["reproduce", "--quick", "--no-progress", "--no-pdf"]
+#: The study on the engine the kill test interrupts (its own case records).
+ENGINE_SECTION = "robustness"
 #: Sections and tables that carry no wall times, so two runs write the same bytes.
 DETERMINISTIC_SECTIONS = ("kinematics", "mechanism", "statics", "stress", "prototype", "section_sizing")
 DETERMINISTIC_TABLES = ("kinematics", "statics_singularity", "table1", "table2", "prototype",
@@ -60,8 +62,11 @@ def test_sigkill_part_way_then_rerun_completes_and_reuses_the_finished_sections(
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     proc = subprocess.Popen(cmd, cwd=tmp_path, env=env, stdin=subprocess.DEVNULL,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    inner = out / "data" / reproduce.SECTIONS[-1].name / "records"  # the last section's own cases
-    before_last = [s.name for s in reproduce.SECTIONS][:-1]
+    # the section killed in: the study on the engine (sections appended after it, e.g.
+    # patients, have not started when it is killed)
+    names = [s.name for s in reproduce.SECTIONS]
+    inner = out / "data" / ENGINE_SECTION / "records"  # its own cases
+    before_last = names[:names.index(ENGINE_SECTION)]
     deadline = time.monotonic() + 240
     try:
         # kill inside the last section (a study on the engine), once it has finished a case
@@ -78,7 +83,7 @@ def test_sigkill_part_way_then_rerun_completes_and_reuses_the_finished_sections(
         if proc.poll() is None:
             proc.kill()
     killed = records(out)
-    assert set(before_last) <= set(killed) and reproduce.SECTIONS[-1].name not in killed
+    assert set(before_last) <= set(killed) and not set(names[len(before_last):]) & set(killed)
     assert not (out / "summary.json").exists()
     for path in out.rglob("*"):
         if path.is_file() and PARTIAL_MARK not in path.name:
@@ -94,7 +99,7 @@ def test_sigkill_part_way_then_rerun_completes_and_reuses_the_finished_sections(
     for name in before_last:  # reused as they were, not rewritten
         assert records(out)[name] == killed[name]
         assert f"{name:<14} ok" in rerun.stdout and "(reused)" in rerun.stdout
-    last = summary["headline"][reproduce.SECTIONS[-1].name]
+    last = summary["headline"][ENGINE_SECTION]
     assert last["cases_reused"] >= 1  # its own finished cases were kept too
     assert not partial_files(out)
     for rel in summary["files"]:
