@@ -31,6 +31,8 @@ SUBCOMMANDS = {
                    "problem variant; locally or on a Dask cluster"),
     "tolerance": ("studies.tolerance", "sensitivities, tolerance budget, tolerance Monte Carlo and the as-built "
                   "lengths of the prototype's 84 deg"),
+    "patients": ("studies.patients", "patient-size what-if: a device checked for a patient (torque, stress, range "
+                 "of motion), the device a patient needs, cohorts, percentile patients and a population sweep"),
 }
 
 

@@ -20,6 +20,8 @@ from studies.config import ReproduceConfig
 from studies.provenance import code_version, file_digest
 
 QUICK = ["reproduce", "--quick", "--no-progress", "--no-pdf"]
+#: The study on the engine the kill test interrupts (its own case records).
+ENGINE_SECTION = "robustness"
 #: Sections and tables that carry no wall times, so two runs write the same bytes.
 DETERMINISTIC_SECTIONS = ("kinematics", "mechanism", "statics", "stress", "prototype", "section_sizing")
 DETERMINISTIC_TABLES = ("kinematics", "statics_singularity", "table1", "table2", "prototype",
