@@ -28,7 +28,6 @@ tests check at p +- h.
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import casadi as ca
 import numpy as np
@@ -87,12 +86,6 @@ def parameter_value(config: ProblemConfig, design: Design, name: str) -> float:
     if name not in PROBLEM_PARAMETERS:
         raise ValueError(f"parameter = {name!r}: expected one of {tuple(PROBLEM_PARAMETERS)}")
     return float(getattr(config, name))
-
-
-def with_parameter(config: ProblemConfig, design: Design, name: str, value: float):
-    """(config, design) with the problem parameter ``name`` set to ``value`` (validated)."""
-    parameter_value(config, design, name)
-    return _with(config, design, name, value)
 
 
 def _reporting_objective(objective: str, x, p):
@@ -170,10 +163,21 @@ def optimum_sensitivity(solver, result: DesignResult, config: ProblemConfig, des
         rank_deficiency=int(K.shape[0] - rank))
 
 
+def nlp_objective(solver, result: DesignResult, config: ProblemConfig, design: Design) -> float:
+    """The objective IPOPT minimised, at ``result``, in the reporting unit: on the solver's
+    own grid (the fine-grid ``result.fun`` can differ from it by the grid's resolution, and
+    :func:`optimum_sensitivity` differentiates the NLP)."""
+    x = ca.SX.sym("x", len(result.extra["x_opt"]))
+    p = ca.SX.sym("p", len(PARAMETERS))
+    f = ca.Function("report", [x, p], [_reporting_objective(config.objective, x, p)])
+    return float(f(result.extra["x_opt"], parameter_vector(config, design)))
+
+
 def resolved_difference(solver, result: DesignResult, config: ProblemConfig, design: Design, name: str,
                         h: float) -> tuple[list, float]:
-    """Central differences of the optimum, (d lengths mm, d fun) per unit of ``name``, from
-    two warm re-solves at ``name`` +- ``h`` (the check of :func:`optimum_sensitivity`)."""
+    """Central differences of the optimum, (d lengths mm, d objective) per unit of ``name``,
+    from two warm re-solves at ``name`` +- ``h`` (the check of :func:`optimum_sensitivity`);
+    the objective is the NLP's (:func:`nlp_objective`)."""
     value = parameter_value(config, design, name)
     out = []
     for s in (h, -h):
@@ -181,12 +185,7 @@ def resolved_difference(solver, result: DesignResult, config: ProblemConfig, des
         r = solver.solve(None, config=c, design=d, warm_start=result)
         if not r.success:
             raise RuntimeError(f"re-solve at {name} = {value + s:g} did not verify: {r.message}")
-        out.append(r)
-    plus, minus = out
+        out.append((r, nlp_objective(solver, r, c, d)))
+    (plus, f_plus), (minus, f_minus) = out
     dl = [(a - b) / (2 * h) for a, b in zip(plus.x, minus.x)]
-    return dl, (plus.fun - minus.fun) / (2 * h)
-
-
-def assert_finite(values) -> None:  # pragma: no cover - a guard for callers
-    if not all(math.isfinite(v) for v in values):
-        raise ValueError("non-finite sensitivity")
+    return dl, (f_plus - f_minus) / (2 * h)

@@ -37,6 +37,7 @@ class OptimizeConfig:
     seed: int = 0
     starts: int = 8  # IPOPT: generated starts, the best verified result is returned
     paper_reading: Literal["printed", "intended"] | None = None
+    sensitivity: bool = False  # ipopt: how the optimum moves with the problem's parameters
     problem: ProblemConfig = field(default_factory=ProblemConfig)
     design: Design = field(default_factory=Design)
 
@@ -54,6 +55,9 @@ class OptimizeConfig:
             if self.solver != "de" or self.problem.objective != "paper":
                 raise DesignError(f"OptimizeConfig.paper_reading = {self.paper_reading!r}: only "
                                   "with solver 'de' and objective 'paper'")
+        if not isinstance(self.sensitivity, bool) or (self.sensitivity and self.solver != "ipopt"):
+            raise DesignError(f"OptimizeConfig.sensitivity = {self.sensitivity!r}: only with solver 'ipopt' "
+                              "(the full-grid NLP's multipliers)")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -96,6 +100,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     arg("--paper-reading", choices=PAPER_READINGS, default=None,
         help="with --solver de --objective paper: the paper's pseudo-objective (eqs 24-31) "
         "as printed or in its intended reading (default: our constraints)")
+    arg("--sensitivity", action="store_true", default=None,
+        help="with --solver ipopt: how the optimal lengths and objective move per unit of each problem "
+        "parameter (target swing, transmission limits, load, load arm, length bounds), from the NLP's KKT "
+        "system on the active set (solvers/parametric.py)")
     arg("--json", action="store_true", help="print one JSON object")
 
 
@@ -128,28 +136,32 @@ def config_from_args(args) -> OptimizeConfig:
     if args.load_arm is not None:
         load["arm_m"] = args.load_arm / 1000.0
     design = dataclasses.replace(design, load=dataclasses.replace(design.load, **load))
-    top = {k: getattr(args, k) for k in ("solver", "seed", "starts", "paper_reading")
+    top = {k: getattr(args, k) for k in ("solver", "seed", "starts", "paper_reading", "sensitivity")
            if getattr(args, k) is not None}
     return dataclasses.replace(base, problem=problem, design=design, **top)
 
 
 def solve(config: OptimizeConfig):
     """The DesignResult for the configuration."""
+    return solve_with_solver(config)[0]
+
+
+def solve_with_solver(config: OptimizeConfig):
+    """(DesignResult, the built IPOPT solver or None)."""
     problem, design = config.problem, config.design
     if config.solver in ("ipopt", "ipopt-exchange"):
         from solvers.exchange import ExchangeDesignSolver
         from solvers.ipopt import IpoptDesignSolver
         from solvers.multistart import best_of_starts
 
-        kind = IpoptDesignSolver if config.solver == "ipopt" else ExchangeDesignSolver
-        return best_of_starts(kind(problem), problem, design, seed=config.seed,
-                              n_starts=config.starts)
+        solver = (IpoptDesignSolver if config.solver == "ipopt" else ExchangeDesignSolver)(problem)
+        return best_of_starts(solver, problem, design, seed=config.seed, n_starts=config.starts), solver
     from solvers import de
 
     if config.paper_reading is not None:
         return de.solve_paper_de(reading=config.paper_reading, config=problem, design=design,
-                                 seed=config.seed)
-    return de.solve_de(problem, design, seed=config.seed)
+                                 seed=config.seed), None
+    return de.solve_de(problem, design, seed=config.seed), None
 
 
 def prepare(args) -> OptimizeConfig:
@@ -158,10 +170,17 @@ def prepare(args) -> OptimizeConfig:
 
 
 def execute(args, config: OptimizeConfig) -> int:
-    result = solve(config)
+    result, solver = solve_with_solver(config)
+    sensitivity = None
+    if config.sensitivity and result.success:
+        from solvers.parametric import optimum_sensitivity
+
+        sensitivity = optimum_sensitivity(solver, result, config.problem, config.design)
     if args.json:
         d = result.to_dict()
         d.pop("extra", None)
+        if config.sensitivity:
+            d["sensitivity"] = sensitivity.to_dict() if sensitivity else None
         print(json.dumps(d))
     else:
         r1, r2, r3, r4 = result.lengths_mm
@@ -177,4 +196,9 @@ def execute(args, config: OptimizeConfig) -> int:
         if result.active:
             shown = ", ".join(result.active[:8]) + (" ..." if len(result.active) > 8 else "")
             print(f"active constraints    {shown}")
+        if sensitivity is not None:
+            print(f"sensitivity of the optimum (per unit; objective in {sensitivity.unit}):")
+            for name, dl in sensitivity.lengths_mm_per_unit.items():
+                print(f"  {name:<22} d lengths {' / '.join(f'{v:+.4f}' for v in dl)} mm, "
+                      f"d objective {sensitivity.fun_per_unit[name]:+.6g}")
     return 0 if result.success else 1
