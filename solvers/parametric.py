@@ -36,6 +36,7 @@ from formulation.design import Design
 from formulation.kinematics import dead_centre_rocker_angles
 from formulation.problem import LENGTH_SCALE_M, PARAMETERS, ProblemConfig, parameter_vector
 
+from .ipopt import bounds_and_start
 from .result import DesignResult
 
 #: Problem parameters the optimum can be differentiated by, with their units.
@@ -146,10 +147,14 @@ def optimum_sensitivity(solver, result: DesignResult, config: ProblemConfig, des
         dp = (plus - minus) / (2 * h)
         db = np.zeros(len(bounds))
         if name in ("lower_mm", "upper_mm"):
+            moved = _with(config, design, name, value + h)[0]
+            _, lbx_plus, ubx_plus = bounds_and_start(moved, result.x)
+            _, lbx, ubx = bounds_and_start(config, result.x)
             for k, i in enumerate(bounds):
-                at_upper = lam_x[i] > 0  # CasADi: a positive bound multiplier pushes from the upper bound
-                if (name == "upper_mm") == at_upper:
-                    db[k] = 1.0 / to_mm
+                # CasADi: a positive bound multiplier holds the variable at its upper bound;
+                # the bound's own derivative (a rocker floor above lower_mm does not move)
+                new, old = (ubx_plus[i], ubx[i]) if lam_x[i] > 0 else (lbx_plus[i], lbx[i])
+                db[k] = (new - old) / h
         rhs = np.concatenate([-Lxp @ dp, -Jp[rows] @ dp, db])
         step = np.linalg.lstsq(K, rhs, rcond=None)[0]
         dx = step[:n]

@@ -57,6 +57,11 @@ RECORDS_DIR = "records"
 VOLATILE_FIELDS = ("wall_time_s", "versions", "worker")
 
 _CACHES: dict[str, dict] = {}  # per process: study module -> its cache
+#: Cases go to the workers in chunks, about this many chunks per worker (so the work stays
+#: balanced) and at most MAX_CHUNK cases each (so a kill loses little): one task per case
+#: cost 0.9 ms per case on a process pool and 3.7 ms on a LocalCluster (BENCHMARKS.md).
+CHUNKS_PER_WORKER = 8
+MAX_CHUNK = 32
 
 
 class ExecutorError(ValueError):
@@ -157,6 +162,17 @@ def execute_case(study: str, case, config) -> dict:
             "wall_time_s": time.perf_counter() - t0, "worker": os.getpid()}
 
 
+def execute_cases(study: str, cases: Sequence, config) -> list[dict]:
+    """:func:`execute_case` for each of ``cases``, in one task."""
+    return [execute_case(study, case, config) for case in cases]
+
+
+def chunks(cases: Sequence, workers: int) -> list[list]:
+    """``cases`` cut into consecutive chunks for ``workers`` workers."""
+    size = max(1, min(MAX_CHUNK, -(-len(cases) // (CHUNKS_PER_WORKER * max(1, workers)))))
+    return [list(cases[i:i + size]) for i in range(0, len(cases), size)]
+
+
 # --- records -------------------------------------------------------------------------------------
 
 def record_path(out_dir: Path, case) -> Path:
@@ -220,12 +236,13 @@ class Outcome:
 
 
 def _pool(executor: Executor, n_cases: int):
+    """(client or None, a concurrent.futures executor, its number of workers)."""
     if executor.kind == "dask":
         client = connect(executor.scheduler, executor.connect_timeout_s)
-        return client, client.get_executor(pure=False)
+        return client, client.get_executor(pure=False), max(1, sum(client.nthreads().values()))
     workers = min(executor.jobs, n_cases)
     return None, concurrent.futures.ProcessPoolExecutor(
-        max_workers=workers, mp_context=multiprocessing.get_context("spawn"))
+        max_workers=workers, mp_context=multiprocessing.get_context("spawn")), workers
 
 
 def run(study: str, config, out_dir, executor: Executor | None = None, progress: bool = False) -> Outcome:
@@ -267,11 +284,13 @@ def run(study: str, config, out_dir, executor: Executor | None = None, progress:
             for case in todo:
                 finish(case, execute_case(study, case, config))
         elif todo:
-            client, pool = _pool(executor, len(todo))
+            client, pool, workers = _pool(executor, len(todo))
             try:
-                futures = {pool.submit(execute_case, study, case, config): case for case in todo}
+                futures = {pool.submit(execute_cases, study, chunk, config): chunk
+                           for chunk in chunks(todo, workers)}
                 for future in concurrent.futures.as_completed(futures):
-                    finish(futures[future], future.result())
+                    for case, partial in zip(futures[future], future.result()):
+                        finish(case, partial)
             finally:
                 if client is None:
                     pool.shutdown(wait=True, cancel_futures=True)

@@ -155,3 +155,13 @@ def test_solvers_are_built_once_per_structure_and_process(tmp_path, monkeypatch)
     # one NLP per (objective, solver kind): the 60 deg variant and every start re-solve it
     assert IpoptDesignSolver.builds - full == 2 and ExchangeDesignSolver.builds - exchange == 2
     assert len(engine._CACHES[STUDY]) == 4
+
+
+@pytest.mark.parametrize("n, workers", [(1, 2), (7, 2), (100, 2), (1000, 2), (1000, 16), (5, 1)])
+def test_chunks_cover_every_case_once_in_order(n, workers):
+    cases = list(range(n))
+    parts = engine.chunks(cases, workers)
+    assert [c for part in parts for c in part] == cases
+    assert max(len(p) for p in parts) <= engine.MAX_CHUNK
+    # every worker has work, several chunks each for balance (ceil rounding may cost a few)
+    assert len(parts) >= min(n, workers * engine.CHUNKS_PER_WORKER // 2)

@@ -99,3 +99,19 @@ def test_cli_sensitivity_json(capsys):
     # compact: the objective is the sum of the lengths, so its derivative is theirs
     for name, dl in sens["lengths_mm_per_unit"].items():
         assert sens["fun_per_unit"][name] == pytest.approx(sum(dl), abs=1e-9)
+
+
+def test_a_rocker_floor_does_not_move_with_the_box():
+    """With the rocker held at its own floor (a patient's load arm, ProblemConfig.rocker_min_mm)
+    above the box's lower bound, the rocker is bound-active but moving lower_mm does not move
+    its bound (and the crank leaves the box floor): the optimum stays, as re-solves agree."""
+    config = ProblemConfig(objective="compact", points=90, ground_mm=280.0, rocker_min_mm=170.0)
+    solver = IpoptDesignSolver(config)
+    result = best_of_starts(solver, config, DESIGN, seed=0, n_starts=2)
+    assert result.success and result.x[3] == pytest.approx(170.0, abs=1e-6) and result.x[1] > 101.0
+    sens = optimum_sensitivity(solver, result, config, DESIGN, parameters=("lower_mm",))
+    assert sens.active_bounds == (3,)
+    np.testing.assert_allclose(sens.lengths_mm_per_unit["lower_mm"], 0.0, atol=1e-9)
+    dl, df = resolved_difference(solver, result, config, DESIGN, "lower_mm", 0.2)
+    np.testing.assert_allclose(dl, 0.0, atol=1e-6)
+    assert df == pytest.approx(0.0, abs=1e-6)
