@@ -16,12 +16,10 @@ import argparse
 import sys
 import tempfile
 import time
-from pathlib import Path
 
-from bench_nlp import machine_info, replace_sections
+from bench_nlp import machine_info, write_sections
 
 from studies import engine
-from studies.atomic import write_text
 from studies.noop import NoopConfig
 from studies.robustness import RobustnessConfig, Variant
 
@@ -91,8 +89,7 @@ def main(argv=None) -> int:
         out.append(f"| {r['executor']} | {r['study']} | {r['cases']} | {verified} | {r['wall_s']:.2f} | "
                    f"{r['cases'] / r['wall_s']:.1f} | {1000 * per:.2f} | {serial[r['study']] / per:.2f}x |")
     text = "\n".join(out) + "\n"
-    path = Path(args.output)
-    write_text(path, replace_sections(path.read_text() if path.exists() else "# Benchmarks\n", {HEADING: text}))
+    write_sections(args.output, {HEADING: text})
     print(text)
     return 0
 

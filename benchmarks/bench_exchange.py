@@ -12,15 +12,13 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
-from bench_nlp import _median, growth_exponent, machine_info, replace_sections
+from bench_nlp import _median, growth_exponent, machine_info, write_sections
 
 from formulation.problem import ProblemConfig
 from solvers.exchange import ExchangeDesignSolver
 from solvers.ipopt import IpoptDesignSolver
 from solvers.starts import crank_rocker_starts
-from studies.atomic import write_text
 
 HEADING = "## Constraint exchange against the full-grid NLP"
 
@@ -80,8 +78,7 @@ def main(argv=None) -> int:
     rows = [case(o, n, args.starts, args.seed) for o in args.objectives for n in args.points]
     command = "python benchmarks/bench_exchange.py " + " ".join(argv if argv is not None else sys.argv[1:])
     text = markdown(rows, machine_info(), command.strip())
-    path = Path(args.output)
-    write_text(path, replace_sections(path.read_text() if path.exists() else "# Benchmarks\n", {HEADING: text}))
+    write_sections(args.output, {HEADING: text})
     print(text)
     return 0
 

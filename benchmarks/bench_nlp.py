@@ -231,6 +231,13 @@ def robustness_markdown(rows: list[dict], machine: dict, command: str) -> str:
     return "\n".join(out).rstrip() + "\n"
 
 
+def write_sections(output, sections: dict[str, str]) -> None:
+    """Replace those ``## heading`` sections of the markdown file ``output`` (created if
+    missing), keeping the others byte for byte."""
+    path = Path(output)
+    write_text(path, replace_sections(path.read_text() if path.exists() else "# Benchmarks\n", sections))
+
+
 def replace_sections(text: str, sections: dict[str, str]) -> str:
     """Replace each ``## heading`` block (to the next ``## `` heading or the end) by its
     new text; append the ones not present. Other sections are kept byte for byte."""
