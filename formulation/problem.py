@@ -169,7 +169,7 @@ def model_at(r, p, theta2):
 
 # groups with one row per crank angle, named "group[k]"; the others keep a bare name when
 # they have a single row ("rocker_range")
-PER_ANGLE_PREFIXES = ("transmission", "stress", "singularity", "epigraph")
+PER_ANGLE_PREFIXES = ("transmission", "stress", "singularity", "epigraph", "hand_torque")
 
 
 def row_names(group: str, count: int) -> list[str]:
@@ -229,6 +229,9 @@ ROW_BOUNDS = {
     "singularity": (0.0, math.inf),
     "epigraph_pos": (0.0, math.inf),
     "epigraph_neg": (0.0, math.inf),
+    # the cohort device's hand-torque capacity (formulation.cohort)
+    "hand_torque_pos": (0.0, math.inf),
+    "hand_torque_neg": (0.0, math.inf),
     **{f"stress_{link}": (-math.inf, 0.0) for link in LINKS},
 }
 
