@@ -52,12 +52,14 @@ from formulation.patient import (ANKLE_RANGE_DEG, HEIGHT_RANGE_M, LOAD_CASES, MA
 from formulation.problem import MAX_POINTS, ProblemConfig
 
 from .atomic import write_text
+from .cohort_device import COHORT_OBJECTIVES, design_cohort_device, write_cohort_device
 from .validate import UsageError, check_count, check_range, finite_float, naming, prepare_out_dir
 
 PAPER_LENGTHS_MM = (280.0, 104.0, 235.0, 164.0)
 CHECK_POINTS = 3600  # crank angles of the check (0.1 deg)
 MAX_COHORT_ROWS = 10_000
 MAX_GRID = 60
+MAX_SETTINGS = 6  # crank holes of the cohort device (solvers.cohort.MAX_SETTINGS)
 DEFAULT_HEIGHTS_M = (1.45, 2.00)
 DEFAULT_MASSES_KG = (40.0, 150.0)
 REDESIGN_STARTS = 4
@@ -129,6 +131,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                    help="sweep masses, kg (default: %(default)s)")
     m.add_argument("--grid", type=int, default=12, help=f"sweep points per axis, 2..{MAX_GRID} (default: %(default)s)")
     m.add_argument("--out", metavar="DIR", help="output directory (with --cohort, --percentiles, --sweep)")
+    c = parser.add_argument_group("one device for the cohort (with --cohort or --percentiles)")
+    c.add_argument("--settings-deg", nargs="+", type=finite_float, default=None, metavar="D",
+                   help=f"design one device with a crank hole per swing setting, deg, each in (0, 180), at most "
+                        f"{MAX_SETTINGS} (e.g. 40 60 80): cohort_device.csv/.tex/.json in --out")
+    c.add_argument("--cohort-objective", choices=COHORT_OBJECTIVES, default="torque",
+                   help="the cohort device's objective: the worst setting's peak hand torque, or the compact "
+                        "sum r1 + r3 + r4 + mean crank (default: %(default)s)")
     parser.add_argument("--json", action="store_true", help="print JSON (one object for one patient)")
 
 
@@ -262,6 +271,7 @@ class Prepared:
     model: LoadModel
     patients: tuple = ()  # (id, Patient)
     out_dir: Path | None = None
+    settings_deg: tuple = ()  # the cohort device's swing settings (none: no cohort device)
 
 
 def _design(args) -> Design:
@@ -289,6 +299,7 @@ def prepare(args) -> Prepared:
     with naming("--strap-preload-n"):
         model = LoadModel(case=args.load_case, masses=args.masses, strap_preload_n=args.strap_preload_n)
     design = _design(args)
+    settings = _settings(args)
     many = args.cohort is not None or args.percentiles or args.sweep
     if not many:
         if args.out is not None:
@@ -310,12 +321,31 @@ def prepare(args) -> Prepared:
                 "strength_fraction": args.strength_fraction, "arm_torque_nm": args.arm_torque_nm}
         make_patient({"height_m": 1.7, "mass_kg": 70.0, "sex": "male", **base}, lambda f: OPTIONS.get(f, "patient"))
         patients, mode = (), "sweep"
+        if settings:
+            raise UsageError("--settings-deg: not with --sweep (the cohort device needs --cohort or --percentiles)")
     elif args.cohort is not None:
         patients, mode = tuple(read_cohort(args.cohort)), "cohort"
     else:
         patients, mode = tuple(percentile_cohort()), "percentiles"
     out = prepare_out_dir(args.out)
-    return Prepared(mode, design, model, patients, out)
+    return Prepared(mode, design, model, patients, out, settings)
+
+
+def _settings(args) -> tuple:
+    if args.settings_deg is None:
+        return ()
+    if not 1 <= len(args.settings_deg) <= MAX_SETTINGS:
+        raise UsageError(f"--settings-deg: {len(args.settings_deg)} values; expected 1..{MAX_SETTINGS} swings, deg")
+    for v in args.settings_deg:
+        if not 0.0 < v < 180.0:
+            raise UsageError(f"--settings-deg = {v!r} deg: expected a finite swing in (0, 180) deg")
+    if len(set(args.settings_deg)) != len(args.settings_deg):
+        raise UsageError(f"--settings-deg = {' '.join(f'{v:g}' for v in args.settings_deg)}: a setting repeats; "
+                         "expected distinct swings")
+    if args.cohort is None and not args.percentiles:
+        raise UsageError("--settings-deg: only with --cohort or --percentiles (one device for the patients of a "
+                         "cohort)")
+    return tuple(args.settings_deg)
 
 
 def _solver(args):
@@ -638,9 +668,27 @@ def execute(args, prepared: Prepared) -> int:
                   f"{r['min_factor_of_safety']:.1f}, swing {r['device_swing_deg']:.1f}/{r['patient_rom_deg']:g} deg: "
                   f"{r['verdict']['overall']}")
         print(f"wrote {', '.join(str(p) for p in paths)}")
+    failed_device = False
+    if prepared.settings_deg:
+        device = design_cohort_device(prepared.patients, prepared.settings_deg, prepared.model, prepared.design,
+                                      args.points, args.bounds_mm, args.cohort_objective, args.mounting)
+        dpaths = write_cohort_device(prepared.out_dir, device)
+        failed_device = not device["success"]
+        if not args.json:
+            c = device["common_mm"]
+            print(f"cohort device: ground {c['ground']:.2f}, coupler {c['coupler']:.2f}, rocker {c['rocker']:.2f} mm"
+                  f" ({'verified' if device['success'] else 'NOT verified: ' + device['message']})")
+            for st in device["settings"]:
+                print(f"  setting {st['target_range_deg']:g} deg: crank {st['crank_mm']:.2f} mm, swing "
+                      f"{st['rocker_range_deg']:.4f} deg, hand {st['max_hand_torque_nm']:.3f} N m, suits "
+                      f"{len(st['suits'])}/{len(prepared.patients)}")
+            print(f"wrote {', '.join(str(p) for p in dpaths)}")
+        if failed_device:
+            print(f"ankle-design patients: error: the cohort device did not end verified (see {dpaths[2]})",
+                  file=sys.stderr)
     if failed_redesign:
         print(f"ankle-design patients: error: a redesign did not end verified (see {paths[0]})", file=sys.stderr)
-    return 1 if failed_redesign else 0
+    return 1 if failed_redesign or failed_device else 0
 
 
 def main(argv=None) -> int:

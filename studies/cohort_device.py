@@ -1,0 +1,121 @@
+"""One device for a cohort (issue 10 item 4): `ankle-design patients --cohort FILE --settings-deg ...`.
+
+The cohort device (:mod:`solvers.cohort`) has common ground, coupler and rocker and one crank
+hole per swing setting. Every setting is designed against the cohort's worst case: the load
+of the patient with the largest moment F_E r_E (the crank torque scales with it; that
+patient's F_E and r_E also load the stress rows) and the smallest available hand torque
+(healthy arm torque x strength fraction) of the cohort. The rocker is kept at least as long
+as the cohort's longest load arm r_E, so every foot sits on the rail.
+
+A setting *suits* a patient when :func:`formulation.patient.check_device` passes both the
+range (its swing inside the patient's window, ``--mounting``) and the torque criterion (the
+hand torque at that patient's own load within their capacity), the rules of the per-patient
+table of :mod:`studies.patients`.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from pathlib import Path
+
+from formulation.design import Design, LinkLengths
+from formulation.patient import LoadModel, Patient, check_device, patient_load
+from formulation.problem import ProblemConfig
+
+from .atomic import write_text
+
+COHORT_STARTS = 4
+CHECK_POINTS = 3600
+COHORT_OBJECTIVES = ("torque", "compact")
+
+
+def worst_case(patients, model: LoadModel) -> dict:
+    """The cohort's worst case: the patient with the largest F_E r_E, the smallest
+    available hand torque, the longest load arm."""
+    loads = {pid: patient_load(p, model) for pid, p in patients}
+    heaviest = max(loads, key=lambda pid: loads[pid].force_n * loads[pid].arm_m)
+    weakest = min(patients, key=lambda item: item[1].available_arm_torque_nm)
+    return {"load_patient": heaviest, "load": loads[heaviest],
+            "load_moment_nm": loads[heaviest].force_n * loads[heaviest].arm_m,
+            "capacity_patient": weakest[0], "hand_capacity_nm": weakest[1].available_arm_torque_nm,
+            "longest_arm_mm": 1000.0 * max(ld.arm_m for ld in loads.values())}
+
+
+def suits(patient: Patient, lengths_mm, base: Design, model: LoadModel, mounting: str) -> dict:
+    """Does the device ``lengths_mm`` suit ``patient`` (range and torque criteria)?"""
+    chk = check_device(patient, dataclasses.replace(base, lengths=LinkLengths.from_mm(*lengths_mm)), model,
+                       mounting, CHECK_POINTS)
+    v = chk.verdict
+    return {"suits": v["range"] == "pass" and v["torque"] == "pass", "range": v["range"], "torque": v["torque"],
+            "hand_torque_nm": chk.hand_torque_nm, "available_arm_torque_nm": chk.available_arm_torque_nm}
+
+
+def design_cohort_device(patients, settings_deg, model: LoadModel, base: Design, points: int, bounds_mm,
+                         objective: str = "torque", mounting: str = "window_centre", n_starts: int = COHORT_STARTS,
+                         solver=None) -> dict:
+    """The cohort device and who each setting suits, JSON-ready (``_result``: the CohortResult)."""
+    from solvers.cohort import CohortDesignSolver
+
+    wc = worst_case(patients, model)
+    design = dataclasses.replace(base, load=wc["load"])
+    config = ProblemConfig(objective=objective, points=points, lower_mm=bounds_mm[0], upper_mm=bounds_mm[1],
+                           rocker_min_mm=min(wc["longest_arm_mm"], bounds_mm[1]))
+    solver = solver or CohortDesignSolver(config, len(settings_deg))
+    res = solver.solve_multistart(list(settings_deg), design, wc["hand_capacity_nm"], n_starts=n_starts)
+    settings = []
+    for s in res.settings:
+        fits = {}
+        if all(math.isfinite(v) for v in s.lengths_mm):
+            try:
+                fits = {pid: suits(p, s.lengths_mm, base, model, mounting) for pid, p in patients}
+            except ValueError:  # not a crank-rocker: a failed solve, reported by its violation
+                fits = {}
+        settings.append({**{k: v for k, v in dataclasses.asdict(s).items() if k != "constraints"},
+                         "suits": [pid for pid, f in fits.items() if f["suits"]], "patients": fits})
+    return {"success": bool(res.success), "status": res.status, "message": res.message, "objective": objective,
+            "settings_deg": [float(v) for v in settings_deg], "common_mm": dict(zip(("ground", "coupler", "rocker"),
+                                                                                     res.common_mm)),
+            "cranks_mm": list(res.cranks_mm), "fun": res.fun, "max_hand_torque_nm": res.max_hand_torque_nm,
+            "max_violation": res.max_violation, "verify_tolerance": res.verify_tolerance,
+            "starts": res.extra.get("starts"), "successful_starts": res.extra.get("successful_starts"),
+            "worst_case": {k: (dataclasses.asdict(v) if k == "load" else v) for k, v in wc.items()},
+            "points": points, "bounds_mm": list(bounds_mm), "mounting": mounting, "settings": settings,
+            "_result": res}
+
+
+TABLE_COLUMNS = [("target_range_deg", "Setting (°)"), ("crank_mm", "Crank r2 (mm)"),
+                 ("rocker_range_deg", "Swing (°)"), ("gamma_min_deg", "γ min (°)"), ("gamma_max_deg", "γ max (°)"),
+                 ("max_hand_torque_nm", "Peak hand torque (N m)"), ("max_violation", "Max. violation"),
+                 ("suits", "Suits")]
+TABLE_FORMATS = {"target_range_deg": ".0f", "crank_mm": ".2f", "rocker_range_deg": ".4f", "gamma_min_deg": ".1f",
+                 "gamma_max_deg": ".1f", "max_hand_torque_nm": ".3f", "max_violation": ".1e"}
+
+
+def setting_rows(device: dict) -> list[dict]:
+    c = device["common_mm"]
+    return [{"target_range_deg": s["target_range_deg"], "ground_mm": c["ground"], "crank_mm": s["crank_mm"],
+             "coupler_mm": c["coupler"], "rocker_mm": c["rocker"], "rocker_range_deg": s["rocker_range_deg"],
+             "gamma_min_deg": s["transmission_angle_extremes_deg"][0],
+             "gamma_max_deg": s["transmission_angle_extremes_deg"][1],
+             "max_input_torque_nm": s["max_input_torque_nm"], "max_hand_torque_nm": s["max_hand_torque_nm"],
+             "hand_capacity_nm": s["hand_capacity_nm"], "max_violation": s["max_violation"],
+             "verified": s["verified"], "suits": " ".join(s["suits"]) or "none"} for s in device["settings"]]
+
+
+def write_cohort_device(out: Path, device: dict, name: str = "cohort_device") -> list[Path]:
+    from .latex import write_table
+    from .patients import _jsonable, write_rows_csv
+
+    rows = setting_rows(device)
+    c, wc = device["common_mm"], device["worst_case"]
+    caption = (f"One device for the cohort: ground {c['ground']:.2f}, coupler {c['coupler']:.2f}, rocker "
+               f"{c['rocker']:.2f} mm and one crank hole per swing setting (objective {device['objective']}), "
+               f"designed for the worst case: the load of {wc['load_patient']} (F_E r_E = "
+               f"{wc['load_moment_nm']:.2f} N m) against the hand torque of {wc['capacity_patient']} "
+               f"({wc['hand_capacity_nm']:.1f} N m). Each setting verified on the 0.01° grid "
+               f"({'all verified' if device['success'] else 'NOT all verified'}); Suits: the patients whose "
+               "window holds the swing and whose arm turns it.")
+    return [write_rows_csv(out / f"{name}.csv", rows, rows[0].keys()),
+            write_table(rows, TABLE_COLUMNS, out / f"{name}.tex", caption, f"tab:{name}", TABLE_FORMATS),
+            write_text(out / f"{name}.json", json.dumps(_jsonable(device), indent=1) + "\n")]
