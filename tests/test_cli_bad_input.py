@@ -278,6 +278,8 @@ CASES = {
         (["--percentiles", "--out", "afile/x"], ["--out = 'afile/x'", "parent 'afile'"], "out under file"),
         (["--sweep", "--out", "/proc/x"], ["--out = '/proc/x'", "cannot create"], "out uncreatable"),
         (["--cohort", "missing.csv", "--out", "fresh"], ["--cohort = 'missing.csv'", "not found"], "cohort missing"),
+        (["--percentiles", "--settings-deg", "40", "200", "--out", "fresh"], ["--settings-deg = 200.0 deg", "(0, 180)"],
+         "settings range"),
     ],
 }
 
