@@ -13,6 +13,11 @@ Modes (exactly one):
   ``patients.tex`` (LaTeX table) and ``patients.json``;
 * ``--percentiles --out DIR``: the same for the NHANES 2021-2023 5th/50th/95th percentile
   women and men (formulation/data/percentiles.csv; the same percentile of height and mass);
+* with ``--cohort`` or ``--percentiles``, ``--settings-deg D1 D2 ...`` (1..6 swings in (0, 180)
+  deg) also designs one device for all of them (:mod:`studies.cohort_device`,
+  :mod:`solvers.cohort`): common ground, coupler and rocker, one crank hole per setting, the
+  cohort's worst case (largest F_E r_E, smallest available hand torque) ->
+  ``cohort_device.csv``, ``.tex`` and ``.json`` with the patients each setting suits;
 * ``--sweep --out DIR``: heights x masses per sex (default 1.45-2.00 m x 40-150 kg), heat maps
   of the device's hand-torque margin, smallest factor of safety and verdict.
 
@@ -52,7 +57,9 @@ from formulation.patient import (ANKLE_RANGE_DEG, HEIGHT_RANGE_M, LOAD_CASES, MA
 from formulation.problem import MAX_POINTS, ProblemConfig
 
 from .atomic import write_text
-from .cohort_device import COHORT_OBJECTIVES, design_cohort_device, write_cohort_device
+from .cohort_device import TABLE_COLUMNS as COHORT_TABLE_COLUMNS
+from .cohort_device import TABLE_FORMATS as COHORT_TABLE_FORMATS
+from .cohort_device import COHORT_OBJECTIVES, design_cohort_device, setting_rows, write_cohort_device
 from .validate import UsageError, check_count, check_range, finite_float, naming, prepare_out_dir
 
 PAPER_LENGTHS_MM = (280.0, 104.0, 235.0, 164.0)
@@ -63,6 +70,8 @@ MAX_SETTINGS = 6  # crank holes of the cohort device (solvers.cohort.MAX_SETTING
 DEFAULT_HEIGHTS_M = (1.45, 2.00)
 DEFAULT_MASSES_KG = (40.0, 150.0)
 REDESIGN_STARTS = 4
+# progressive therapy for the percentile patients' 80 deg window, the last kept at 0.9 of it
+REPRODUCE_SETTINGS_DEG = (40.0, 55.0, 72.0)
 # The paper's box is 100-300 mm; a swing of 0.9 x 35 deg needs a crank shorter than 100 mm
 # (r2 = 100, r4 = 300 mm swings about 39 deg), so the patient redesign lowers the floor.
 REDESIGN_BOUNDS_MM = (50.0, 300.0)
@@ -725,6 +734,17 @@ def reproduce_section(ctx) -> None:
                "71 / 33 N m for men / women at full strength). Triangles: NHANES 5th/50th/95th percentile.",
                lambda stem: plot_heat_maps(heights, masses, grids, "torque_margin", stem,
                                            title="hand-torque margin", dpi=ctx.dpi))
+    device = design_cohort_device(percentile_cohort(), REPRODUCE_SETTINGS_DEG, model, design,
+                                  120 if ctx.config.quick else 360, REDESIGN_BOUNDS_MM)
+    c, wc = device["common_mm"], device["worst_case"]
+    ctx.table("patients_cohort_device", setting_rows(device), COHORT_TABLE_COLUMNS,
+              f"One device for the NHANES percentile patients: ground {c['ground']:.2f}, coupler "
+              f"{c['coupler']:.2f}, rocker {c['rocker']:.2f} mm and a crank hole per swing setting, least peak "
+              f"hand torque of the worst setting at the load of {wc['load_patient']} against the "
+              f"{wc['hand_capacity_nm']:g} N m of {wc['capacity_patient']}; every setting "
+              f"{'verified' if device['success'] else 'NOT verified'} on the 0.01° grid "
+              f"({'120' if ctx.config.quick else '360'}-angle NLP grid).",
+              {k: v for k, v in COHORT_TABLE_FORMATS.items()})
     worst = {sex: float(np.min(g["torque_margin"])) for sex, g in grids.items()}
     ctx.bullets([
         f"The paper's subject: F_E = {subject['load_n']:.2f} N at r_E = {subject['load_arm_mm']:.1f} mm (heel at "
@@ -737,5 +757,7 @@ def reproduce_section(ctx) -> None:
         "The range of motion does: the swing of "
         f"{subject['device_swing_deg']:.2f} deg is unsafe for any patient whose ankle window is smaller.",
     ])
-    ctx.summary.update({"paper_subject": _jsonable(subject), "min_torque_margin": worst,
+    ctx.summary.update({"cohort_device": {k: _jsonable(device[k]) for k in ("success", "common_mm", "cranks_mm",
+                                                                             "max_hand_torque_nm", "max_violation")},
+                        "paper_subject": _jsonable(subject), "min_torque_margin": worst,
                         "sweep_grid": grid, "percentile_rows": len(rows) - 1})
