@@ -324,8 +324,6 @@ def prepare(args) -> Prepared:
     if args.sweep:
         _check_sweep_axis("--heights-m", args.heights_m, *HEIGHT_RANGE_M, "m")
         _check_sweep_axis("--masses-kg", args.masses_kg, *MASS_RANGE_KG, "kg")
-        if args.redesign:
-            raise UsageError("--redesign: not with --sweep (the sweep checks one device)")
         base = {"plantarflexion_deg": args.plantar_deg, "dorsiflexion_deg": args.dorsi_deg,
                 "strength_fraction": args.strength_fraction, "arm_torque_nm": args.arm_torque_nm}
         make_patient({"height_m": 1.7, "mass_kg": 70.0, "sex": "male", **base}, lambda f: OPTIONS.get(f, "patient"))
@@ -372,7 +370,13 @@ def redesign(patient: Patient, solver, model: LoadModel, safety_fraction: float 
     design = design_for(patient, base, model)
     config = dataclasses.replace(solver.config, target_range_deg=target_swing_deg(patient, safety_fraction),
                                  rocker_min_mm=min(1000.0 * design.load.arm_m, solver.config.upper_mm))
-    res = solver.solve(PAPER_LENGTHS_MM, config=config, design=design, warm_start=warm)
+    res = solver.solve(PAPER_LENGTHS_MM, config=config, design=design)
+    if warm is not None:
+        # a neighbour's optimum (cohorts, sweeps) can lead to another, worse local optimum
+        # than the paper's design does: keep the better verified of the two
+        other = solver.solve(None, config=config, design=design, warm_start=warm)
+        if other.success and (not res.success or other.fun < res.fun):
+            res = other
     if not res.success:
         res = best_of_starts(solver, config, design, n_starts=REDESIGN_STARTS)
     out = {"success": bool(res.success), "status": res.status, "message": res.message,
@@ -549,19 +553,32 @@ def _device_text(design: Design) -> str:
 # --- the population sweep ----------------------------------------------------------------------
 
 def sweep(design: Design, model: LoadModel, heights_m, masses_kg, base: dict, mounting: str,
-          points: int = CHECK_POINTS) -> dict:
-    """{sex: {"torque_margin", "min_factor_of_safety", "verdict" (codes): 2-D arrays [mass, height]}}."""
+          points: int = CHECK_POINTS, solver=None, safety_fraction: float = 0.9) -> dict:
+    """{sex: {"torque_margin", "min_factor_of_safety", "verdict" (codes): 2-D arrays [mass, height]}}.
+    With ``solver`` (an IPOPT solver, :func:`_solver`) also the device designed for each
+    patient of the grid (:func:`redesign`, warm-started from its neighbour along the grid):
+    its peak hand torque ("redesign_hand_torque_nm") and rocker length ("redesign_rocker_mm"),
+    NaN where no verified design was found ("redesign_failed" counts them)."""
     out = {}
     for sex in SEXES:
         shape = (len(masses_kg), len(heights_m))
         margin, fos, code = np.empty(shape), np.empty(shape), np.empty(shape, dtype=int)
+        hand, rocker = np.full(shape, np.nan), np.full(shape, np.nan)
+        warm = None
         for i, m in enumerate(masses_kg):
             for j, h in enumerate(heights_m):
-                c = check_device(Patient(height_m=float(h), mass_kg=float(m), sex=sex, **base), design, model,
-                                 mounting, points)
+                patient = Patient(height_m=float(h), mass_kg=float(m), sex=sex, **base)
+                c = check_device(patient, design, model, mounting, points)
                 margin[i, j], fos[i, j] = c.torque_margin, c.min_factor_of_safety
                 code[i, j] = verdict_code(c.verdict)
+                if solver is not None:
+                    rd = redesign(patient, solver, model, safety_fraction, design, mounting, warm)
+                    if rd["success"] and rd["hand_torque_nm"] is not None:
+                        hand[i, j], rocker[i, j] = rd["hand_torque_nm"], rd["lengths_mm"][3]
+                        warm = rd["_result"]
         out[sex] = {"torque_margin": margin, "min_factor_of_safety": fos, "verdict": code}
+        if solver is not None:
+            out[sex] |= {"redesign_hand_torque_nm": hand, "redesign_rocker_mm": rocker}
     return out
 
 
@@ -617,6 +634,8 @@ def plot_heat_maps(heights_m, masses_kg, grids: dict, quantity: str, stem, *, ti
 SWEEP_TITLES = {"torque_margin": "hand-torque margin (available / needed)",
                 "min_factor_of_safety": "smallest factor of safety of the links",
                 "verdict": "verdict"}
+REDESIGN_TITLES = {"redesign_hand_torque_nm": "each patient's own device: peak hand torque (N m)",
+                   "redesign_rocker_mm": "each patient's own device: rocker r4 (mm)"}
 
 
 def write_sweep(out: Path, design: Design, model: LoadModel, args, dpi: int = 150) -> dict:
@@ -624,26 +643,37 @@ def write_sweep(out: Path, design: Design, model: LoadModel, args, dpi: int = 15
     masses = np.linspace(*args.masses_kg, args.grid)
     base = {"plantarflexion_deg": args.plantar_deg, "dorsiflexion_deg": args.dorsi_deg,
             "strength_fraction": args.strength_fraction, "arm_torque_nm": args.arm_torque_nm}
-    grids = sweep(design, model, heights, masses, base, args.mounting)
+    solver = _solver(args) if args.redesign else None
+    grids = sweep(design, model, heights, masses, base, args.mounting, solver=solver,
+                  safety_fraction=args.safety_fraction)
     rows = []
     for sex, g in grids.items():
         for i, m in enumerate(masses):
             for j, h in enumerate(heights):
-                rows.append({"sex": sex, "height_m": h, "mass_kg": m, "torque_margin": g["torque_margin"][i, j],
-                             "min_factor_of_safety": g["min_factor_of_safety"][i, j],
-                             "verdict": VERDICT_LABELS[g["verdict"][i, j]]})
+                row = {"sex": sex, "height_m": h, "mass_kg": m, "torque_margin": g["torque_margin"][i, j],
+                       "min_factor_of_safety": g["min_factor_of_safety"][i, j],
+                       "verdict": VERDICT_LABELS[g["verdict"][i, j]]}
+                for q in REDESIGN_TITLES:
+                    if q in g:  # an empty cell (no verified design) stays empty in the CSV
+                        row[q] = None if np.isnan(g[q][i, j]) else float(g[q][i, j])
+                rows.append(row)
     paths = [write_rows_csv(out / "sweep.csv", rows, rows[0].keys())]
-    for q, title in SWEEP_TITLES.items():
-        paths += plot_heat_maps(heights, masses, grids, q, out / f"sweep_{q}",
-                                title=f"{_device_text(design)}: {title}", dpi=dpi)
+    titles = {**SWEEP_TITLES, **(REDESIGN_TITLES if solver is not None else {})}
+    for q, title in titles.items():
+        prefix = "" if q in REDESIGN_TITLES else f"{_device_text(design)}: "
+        paths += plot_heat_maps(heights, masses, grids, q, out / f"sweep_{q}", title=prefix + title, dpi=dpi)
     return {"paths": paths, "grids": grids, "heights_m": heights, "masses_kg": masses}
 
 
 def execute(args, prepared: Prepared) -> int:
     if prepared.mode == "sweep":
         res = write_sweep(prepared.out_dir, prepared.design, prepared.model, args)
-        summary = {sex: {k: [float(np.min(v)), float(np.max(v))] for k, v in g.items() if k != "verdict"}
-                   | {"all_pass": bool(np.all(g["verdict"] == 0))} for sex, g in res["grids"].items()}
+        summary = {sex: {k: [float(np.nanmin(v)), float(np.nanmax(v))] if np.any(np.isfinite(v)) else None
+                         for k, v in g.items() if k != "verdict"}
+                   | {"all_pass": bool(np.all(g["verdict"] == 0))}
+                   | ({"redesign_failed": int(np.sum(np.isnan(g["redesign_hand_torque_nm"])))}
+                      if "redesign_hand_torque_nm" in g else {})
+                   for sex, g in res["grids"].items()}
         if args.json:
             print(json.dumps({"files": [str(p) for p in res["paths"]], "summary": summary}))
         else:

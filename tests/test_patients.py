@@ -280,6 +280,29 @@ def test_sweep_heat_maps(tmp_path, capsys):
     assert margins[0] / margins[2] == pytest.approx(150 / 40, rel=1e-9)
 
 
+
+def test_sweep_with_redesign_gives_each_patient_the_device_a_cold_solve_gives(tmp_path, capsys):
+    """The per-patient devices across the grid also start from their neighbours' optimum;
+    none may be worse than what `patients --redesign` finds for that patient alone (a second
+    path, started from the paper's design only): once (male, 1.45 m, 150 kg) the neighbour's
+    optimum alone led to a worse local optimum, 0.5761 against 0.5730 N m."""
+    out = tmp_path / "s"
+    assert main(["patients", "--sweep", "--redesign", "--grid", "2", "--points", "90", "--out", str(out)]) == 0
+    capsys.readouterr()
+    rows = list(csv.DictReader((out / "sweep.csv").open()))
+    assert len(rows) == 2 * 2 * 2
+    for q in ("redesign_hand_torque_nm", "redesign_rocker_mm"):
+        assert (out / f"sweep_{q}.png").stat().st_size > 0
+    for r in rows:
+        code = main(["patients", "--height-m", r["height_m"], "--mass-kg", r["mass_kg"], "--sex", r["sex"],
+                     "--redesign", "--points", "90", "--json"])
+        one = json.loads(capsys.readouterr().out)
+        alone = one["redesign"]
+        assert code == 0 and alone["success"]
+        # the grid also tries its neighbour's optimum as a start: never worse than alone
+        assert float(r["redesign_hand_torque_nm"]) <= alone["hand_torque_nm"] * (1 + 1e-6)
+        # the rocker carries the foot: it is at least the patient's load arm r_E
+        assert float(r["redesign_rocker_mm"]) >= one["load_arm_mm"] - 1e-6
 BAD_ROWS = [
     ("a,female,abc,50", ["row 2", "column height_m = 'abc'", "[0.5, 2.6] m"]),
     ("a,female,160,50", ["row 2", "column height_m", "160.0", "[0.5, 2.6] m"]),
