@@ -46,8 +46,8 @@ def _pandas():
 def frame(rows: Sequence[dict]):
     """A :class:`pandas.DataFrame` of ``rows`` (dicts; a result's ``to_dict()`` works).
 
-    >>> frame([{"a_mm": 1.0}, {"a_mm": 2.0}])["a_mm"].sum()
-    np.float64(3.0)
+    >>> float(frame([{"a_mm": 1.0}, {"a_mm": 2.0}])["a_mm"].sum())
+    3.0
     """
     return _pandas().DataFrame([dict(r) for r in rows])
 
