@@ -88,6 +88,14 @@ def main(argv=None) -> int:
         verified = "–" if r["study"] == "no-op" else f"{r['verified']}"
         out.append(f"| {r['executor']} | {r['study']} | {r['cases']} | {verified} | {r['wall_s']:.2f} | "
                    f"{r['cases'] / r['wall_s']:.1f} | {1000 * per:.2f} | {serial[r['study']] / per:.2f}x |")
+    exchange = [r for r in rows if r["study"].startswith("ipopt-exchange")]
+    if exchange:
+        best = min(exchange, key=lambda r: r["wall_s"] / r["cases"])
+        t1000 = 1000 * best["wall_s"] / best["cases"]
+        out += ["", f"Goal (issue [robustness]): 1000 `ipopt-exchange` starts of one objective in under 10 s. "
+                f"Fastest here: {best['executor']}, {t1000:.1f} s per 1000 starts: "
+                + ("met." if t1000 < 10 else f"not met; the solve itself ({1000 * best['wall_s'] / best['cases']:.0f} ms "
+                   "a start on this executor, verification included) is what the [speed] issue makes faster.")]
     text = "\n".join(out) + "\n"
     write_sections(args.output, {HEADING: text})
     print(text)
