@@ -50,7 +50,9 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name, (module, help_text) in SUBCOMMANDS.items():
-        p = sub.add_parser(name, help=help_text, description=help_text)
+        # no abbreviations: a --config file defers to the options given, which must be
+        # recognisable by their full names
+        p = sub.add_parser(name, help=help_text, description=help_text, allow_abbrev=False)
         importlib.import_module(module).add_arguments(p)
         p.set_defaults(_module=module)
     return parser
@@ -69,6 +71,7 @@ def _parse(parser: argparse.ArgumentParser, argv):
 def main(argv=None) -> int:
     parser = build_parser()
     args = _parse(parser, argv)
+    args._argv = list(sys.argv[1:] if argv is None else argv)  # which options were given
     module = importlib.import_module(args._module)
     try:
         prepared = module.prepare(args)

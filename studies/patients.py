@@ -148,6 +148,75 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                    help="the cohort device's objective: the worst setting's peak hand torque, or the compact "
                         "sum r1 + r3 + r4 + mean crank (default: %(default)s)")
     parser.add_argument("--json", action="store_true", help="print JSON (one object for one patient)")
+    parser.add_argument("--config", metavar="FILE", default=None,
+                        help="TOML file whose keys are these options' names with underscores (height_m = 1.55, "
+                        'sex = "female", settings_deg = [40, 60, 80], cohort = "c.csv", ...); options given '
+                        "here override it (default: none)")
+    # what --config may set: every option but --config and --json, with its type
+    parser.set_defaults(_config_options={a.dest: a for a in parser._actions
+                                         if a.option_strings and a.dest not in ("help", "config", "json")})
+
+
+def _config_value(key: str, value, action):
+    """``value`` from the TOML file for the option ``action``, or ConfigError naming ``key``."""
+    from .config import ConfigError
+
+    def one(v):
+        if action.choices is not None:
+            if v not in action.choices:
+                raise ConfigError(f"{key} = {v!r}: expected one of {list(action.choices)}")
+            return v
+        if action.type is finite_float:
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ConfigError(f"{key} = {v!r}: expected a finite number")
+            return float(v)
+        if action.type is int:
+            if isinstance(v, bool) or not isinstance(v, int):
+                raise ConfigError(f"{key} = {v!r}: expected a whole number")
+            return v
+        if not isinstance(v, str):
+            raise ConfigError(f"{key} = {v!r}: expected a string")
+        return v
+
+    if isinstance(action, argparse._StoreTrueAction):
+        if not isinstance(value, bool):
+            raise ConfigError(f"{key} = {value!r}: expected true or false")
+        return value
+    if action.nargs is None:
+        return one(value)
+    n = action.nargs
+    if not isinstance(value, list) or (isinstance(n, int) and len(value) != n) or (n == "+" and not value):
+        expected = f"{n} values" if isinstance(n, int) else "one or more values"
+        raise ConfigError(f"{key} = {value!r}: expected an array of {expected}")
+    return [one(v) for v in value]
+
+
+def _given(action, argv) -> bool:
+    return any(tok == o or tok.startswith(o + "=") for tok in argv for o in action.option_strings)
+
+
+def apply_config(args) -> None:
+    """Fill ``args`` from ``--config``: each key sets its option unless the option was given
+    on the command line. Unknown keys and wrong types are ConfigErrors."""
+    from .config import ConfigError, load_toml
+
+    if args.config is None:
+        return
+    options = args._config_options
+    for key, value in load_toml(args.config).items():
+        where = f"config file {args.config!r}: {key}"
+        if key not in options:
+            raise ConfigError(f"{where}: unknown key; valid keys: {', '.join(options)}")
+        try:
+            value = _config_value(key, value, options[key])
+        except ConfigError as exc:
+            raise ConfigError(f"config file {args.config!r}: {exc}") from None
+        if not _given(options[key], getattr(args, "_argv", ())):
+            setattr(args, key, value)
+    modes = [m for m in ("cohort", "percentiles", "sweep") if getattr(args, m) not in (None, False)]
+    if len(modes) > 1:
+        raise UsageError(f"{' and '.join('--' + m for m in modes)}: one of them at a time (from --config "
+                         f"{args.config!r} and the command line)")
 
 
 # --- patients from options and rows ------------------------------------------------------------
@@ -299,6 +368,7 @@ def _check_sweep_axis(option: str, pair, lo: float, hi: float, unit: str) -> tup
 
 def prepare(args) -> Prepared:
     """Every check of the input; the output directory last."""
+    apply_config(args)
     check_count("--points", args.points, 8, MAX_POINTS, "crank angles of the NLP grid")
     check_count("--grid", args.grid, 2, MAX_GRID, "sweep points per axis")
     with naming("--bounds-mm"):

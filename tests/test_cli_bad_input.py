@@ -49,6 +49,8 @@ CONFIGS = {
     "out_under_file.toml": 'out_dir = "afile/x"\n',
     "not_utf8.toml": b"points = \xff\xfe\n",
     "robust_bad_type.toml": 'starts = "many"\n',
+    "patients_bad_type.toml": 'height_m = "tall"\n',
+    "patients_two_modes.toml": "percentiles = true\n",
     "robust_variant_1e308.toml": "[[variants]]\ntarget_range_deg = 1e308\n",
     "robust_variant_unknown.toml": "[[variants]]\npionts = 36\n",
 }
@@ -255,6 +257,12 @@ CASES = {
         (["--samples", "0", "--out", "fresh"], ["--samples = 0"], "absurd count"),
     ],
     "patients": [  # more (cohort CSV rows, every Patient field) in tests/test_patients.py
+        (["--config", "patients_bad_type.toml"], ["height_m = 'tall'", "finite number"], "config type"),
+        (["--config", "unknown_key.toml"], ["pionts: unknown key", "height_m"], "config unknown key"),
+        (["--config", "patients_two_modes.toml", "--sweep"], ["--percentiles and --sweep", "one of them"],
+         "inconsistent"),
+        (["--config", "adir"], ["'adir'", "is a directory"], "config directory"),
+        (["--config", "/proc/self/mem"], ["'/proc/self/mem'", "cannot be read"], "config unreadable"),
         (["--height-m"], ["--height-m", "expected one argument"], "missing value"),
         (["--design", "280", "104", "235"], ["--design", "expected 4 arguments"], "missing value"),
         (["--height-m", "1.6", "--mass-kg", "60"], ["--sex: missing", "--height-m H --mass-kg M"], "missing value"),

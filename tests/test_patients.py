@@ -344,3 +344,17 @@ def test_bad_cohort_files_exit_2(header, rows, words, tmp_path, capsys, assert_c
     for w in words:
         assert w in err, (w, err)
     assert not (tmp_path / "out").exists()
+
+
+def test_config_file_then_the_command_line(tmp_path, capsys):
+    f = tmp_path / "p.toml"
+    f.write_text('height_m = 1.55\nmass_kg = 50\nsex = "female"\nplantar_deg = 20\ndorsi_deg = 15\n'
+                 "strength_fraction = 0.5\n")
+    assert main(["patients", "--config", str(f), "--json"]) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert s["load_n"] == pytest.approx(0.061 * 50 * G) and s["patient_rom_deg"] == 35.0
+    assert s["available_arm_torque_nm"] == pytest.approx(0.5 * paper_values.ARM_TORQUE_FEMALE_NM)
+    assert main(["patients", "--config", str(f), "--mass-kg", "70", "--strength-fraction", "1", "--json"]) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert s["load_n"] == pytest.approx(0.061 * 70 * G)  # the option given wins over the file
+    assert s["available_arm_torque_nm"] == pytest.approx(paper_values.ARM_TORQUE_FEMALE_NM)
