@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.stats import qmc
 
+from formulation.design import LinkLengths
 from formulation.grashof import crank_rotation_margins
 from formulation.problem import ProblemConfig
 
@@ -34,7 +35,7 @@ def crank_rocker_starts(n: int, config: ProblemConfig, seed: int = 0, max_draws:
 
 #: Start generators of the robustness study: how the K starts of a local solver are drawn.
 START_GENERATORS = ("sobol", "uniform", "paper-perturbed", "non-crank-rocker")
-PAPER_LENGTHS_MM = (280.0, 104.0, 235.0, 164.0)
+PAPER_LENGTHS_MM = tuple(float(v) for v in LinkLengths.paper().as_mm())
 
 
 def _in_box(batch: np.ndarray, config: ProblemConfig) -> np.ndarray:
