@@ -51,6 +51,8 @@ from .singularity import SINGULARITY_MEASURES
 
 Objective = Literal["paper", "transmission", "torque", "compact"]
 OBJECTIVES: tuple[str, ...] = ("paper", "transmission", "torque", "compact")
+#: The unit each objective is reported in (objective_value, tables, the CLI).
+OBJECTIVE_UNITS = {"paper": "deg", "transmission": "deg", "torque": "N m", "compact": "mm"}
 EPIGRAPH_OBJECTIVES = ("transmission", "torque")
 LENGTH_SCALE_M = 0.1
 LINKS = ("ground", "crank", "coupler", "rocker")

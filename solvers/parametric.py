@@ -34,7 +34,7 @@ import numpy as np
 
 from formulation.design import Design
 from formulation.kinematics import dead_centre_rocker_angles
-from formulation.problem import LENGTH_SCALE_M, PARAMETERS, ProblemConfig, parameter_vector
+from formulation.problem import LENGTH_SCALE_M, OBJECTIVE_UNITS, PARAMETERS, ProblemConfig, parameter_vector
 
 from .ipopt import bounds_and_start
 from .result import DesignResult
@@ -161,8 +161,7 @@ def optimum_sensitivity(solver, result: DesignResult, config: ProblemConfig, des
         lengths[name] = (dx[:4] * to_mm).tolist()
         funs[name] = float(rep_x @ dx + rep_p @ dp)
     return OptimumSensitivity(
-        objective=config.objective, unit={"paper": "deg", "transmission": "deg", "torque": "N m",
-                                          "compact": "mm"}[config.objective],
+        objective=config.objective, unit=OBJECTIVE_UNITS[config.objective],
         lengths_mm_per_unit=lengths, fun_per_unit=funs,
         active_rows=tuple(solver.rows.names[i] for i in rows), active_bounds=tuple(bounds),
         rank_deficiency=int(K.shape[0] - rank))

@@ -36,7 +36,6 @@ from __future__ import annotations
 import argparse
 import csv
 import dataclasses
-import hashlib
 import io
 import json
 import math
@@ -50,11 +49,11 @@ from pathlib import Path
 import numpy as np
 
 from formulation.design import Design, LinkLengths
-from formulation.problem import MAX_POINTS, OBJECTIVES, ProblemConfig
+from formulation.problem import MAX_POINTS, OBJECTIVE_UNITS, OBJECTIVES, ProblemConfig
 
 from . import engine
 from .atomic import write_text
-from .provenance import versions
+from .provenance import settings_digest, versions
 from .report import jsonable
 from .validate import (MAX_SEED, MAX_SEEDS, MAX_STARTS, check_count, check_range, finite_float,
                        prepare_out_dir)
@@ -64,7 +63,7 @@ SOLVER_EXCHANGE = "ipopt-exchange"
 PAPER_SOLVERS = ("de-paper-printed", "de-paper-intended")
 SOLVER_ORDER = (SOLVER_IPOPT, SOLVER_EXCHANGE, SOLVER_BAND, SOLVER_DE, *PAPER_SOLVERS)
 PAPER_LENGTHS_MM = tuple(LinkLengths.paper().as_mm())
-UNITS = {"paper": "deg", "transmission": "deg", "torque": "N m", "compact": "mm"}
+UNITS = OBJECTIVE_UNITS
 AGREE_RTOL = 1e-3  # DE and IPOPT "agree" when their best objectives are this close (relative)
 BETTER_RTOL = 1e-6  # a difference beyond this (relative) is reported as one solver being better
 RECORDS_DIR = engine.RECORDS_DIR
@@ -139,7 +138,7 @@ def settings_key(config: CompareConfig) -> str:
     d = dataclasses.asdict(config)
     for k in ("seeds", "objectives", "jobs", "scheduler"):
         d.pop(k)
-    return hashlib.sha256(json.dumps(jsonable(d), sort_keys=True).encode()).hexdigest()[:16]
+    return settings_digest(d)
 
 
 @dataclass(frozen=True)

@@ -11,6 +11,7 @@ import functools
 import hashlib
 import importlib
 import importlib.metadata
+import json
 import platform
 from pathlib import Path
 
@@ -46,6 +47,14 @@ def code_version() -> str:
             h.update(path.read_bytes())
             h.update(b"\0")
     return h.hexdigest()[:16]
+
+
+def settings_digest(settings) -> str:
+    """sha256 (16 hex digits) of JSON-ready settings (a dict of a config's fields): the key a
+    record carries so that a rerun reuses it only under the same settings."""
+    from .report import jsonable
+
+    return hashlib.sha256(json.dumps(jsonable(settings), sort_keys=True).encode()).hexdigest()[:16]
 
 
 def file_digest(path) -> str:

@@ -50,7 +50,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import hashlib
 import importlib
 import json
 import math
@@ -75,7 +74,8 @@ from formulation.stress import LINKS
 from . import figures, latex, paper_values, reproduction
 from .atomic import remove_partial_files, write_text
 from .config import ReproduceConfig, load_config, to_dict
-from .provenance import code_version, file_digest, versions
+from .engine import load_record
+from .provenance import code_version, file_digest, settings_digest, versions
 from .report import CompileStatus, compile_report, jsonable, write_report, write_summary
 from .validate import check_count, naming, prepare_out_dir
 
@@ -571,8 +571,7 @@ NOT_IN_CONFIG_KEY = ("out_dir", "compile_pdf")
 
 def config_key(config: ReproduceConfig) -> str:
     """sha256 (16 hex digits) of the settings a section's outputs depend on."""
-    d = {k: v for k, v in to_dict(config).items() if k not in NOT_IN_CONFIG_KEY}
-    return hashlib.sha256(json.dumps(jsonable(d), sort_keys=True).encode()).hexdigest()[:16]
+    return settings_digest({k: v for k, v in to_dict(config).items() if k not in NOT_IN_CONFIG_KEY})
 
 
 def record_path(out_dir: Path, name: str) -> Path:
@@ -583,15 +582,6 @@ def output_paths(record: dict) -> list[str]:
     """Every file a section's record lists, relative to the output directory."""
     return [*(t["path"] for t in record["tables"]), *(p for f in record["figures"] for p in f["paths"]),
             *(f["path"] for f in record["files"])]
-
-
-def load_record(path: Path) -> dict | None:
-    """A section record, or None when it is missing or does not parse."""
-    try:
-        record = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return None
-    return record if isinstance(record, dict) else None
 
 
 def reusable(record: dict | None, key: str, code: str, out_dir: Path) -> str | None:

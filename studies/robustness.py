@@ -23,7 +23,6 @@ from __future__ import annotations
 import argparse
 import csv
 import dataclasses
-import hashlib
 import io
 import json
 import math
@@ -38,10 +37,11 @@ from pathlib import Path
 import numpy as np
 
 from formulation.design import Design
-from formulation.problem import OBJECTIVES, ProblemConfig
+from formulation.problem import OBJECTIVE_UNITS, OBJECTIVES, ProblemConfig
 
 from . import engine
 from .atomic import write_text
+from .provenance import settings_digest
 from .report import jsonable
 from .validate import finite_float, prepare_out_dir
 
@@ -51,7 +51,7 @@ SOLVERS = (*NLP_SOLVERS, "de", *PAPER_SOLVERS)
 GENERATORS = ("sobol", "uniform", "paper-perturbed", "non-crank-rocker")
 DE_GENERATOR = "seeds"  # DE draws its own population from the case's seed
 SCALE_INVARIANT = ("paper", "transmission", "torque")
-UNITS = {"paper": "deg", "transmission": "deg", "torque": "N m", "compact": "mm"}
+UNITS = OBJECTIVE_UNITS
 SHAPE_GROUND_MM = 280.0
 WILSON_Z = 1.959963984540054  # the standard normal's 97.5 % quantile: a two-sided 95 % interval
 MAX_STARTS = 100_000
@@ -206,7 +206,7 @@ def settings_key(config: RobustnessConfig) -> str:
     for k in ("objectives", "solvers", "starts", "de_starts", "generators", "jobs", "scheduler"):
         d.pop(k)
     d["variants"] = sorted(d["variants"], key=lambda v: v["name"])
-    return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
+    return settings_digest(d)
 
 
 # --- one case --------------------------------------------------------------------------------------
