@@ -1,25 +1,32 @@
 """The design NLP solved by IPOPT through CasADi: built once per structure, solved many times.
 
 The per-crank-angle rows of :func:`formulation.problem.per_angle_rows` are one CasADi
-Function of (r, p, t, theta2), mapped over the grid (``Function.map``); the design rows are
+Function of (x, p, theta2), mapped over the grid (``Function.map``); the design rows are
 added once. Target range, limits, load, section and patient data are NLP parameters ``p``
 and the length box is ``lbx/ubx``, so multi-start and what-if studies re-solve the same
 ``nlpsol`` without rebuilding it.
+
+Derivatives: by default (``derivatives="structured"``) IPOPT gets the Jacobian and the
+Hessian of the Lagrangian from the small per-angle Functions of :mod:`solvers.oracle`,
+compiled when a C compiler is there (:mod:`solvers.compiled`); ``derivatives="autodiff"``
+is the earlier build, CasADi's AD of the whole N-angle SX graph, kept as the second
+formulation the tests compare against and as the benchmark's baseline.
 """
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
 from formulation.cycle import crank_grid
 from formulation.design import Design
-from formulation.problem import (EPIGRAPH_OBJECTIVES, LENGTH_SCALE_M, PARAMETERS, ROW_BOUNDS,
-                                 ProblemConfig, design_rows, epigraph_terms, model_at,
-                                 parameter_vector, per_angle_rows, row_names, smooth_objective)
+from formulation.problem import (EPIGRAPH_OBJECTIVES, LENGTH_SCALE_M, ProblemConfig, design_rows,
+                                 epigraph_terms, model_at, parameter_vector, per_angle_rows,
+                                 smooth_objective)
+from .compiled import Evaluation, compile_pieces
+from .oracle import GridOracle, pieces, row_layout, symbols  # noqa: F401 (symbols: re-exported)
 from .result import DesignResult, active_names
 from .verify import VERIFY_TOLERANCE, verify
 
@@ -46,15 +53,27 @@ WARM_START_OPTIONS = {
     "ipopt.mu_init": 1e-6,
 }
 ACTIVE_TOLERANCE = 1e-6
+DERIVATIVES = ("structured", "autodiff")
 
 
-@dataclass(frozen=True)
-class _Rows:
-    names: tuple
-    groups: tuple
-    lbg: np.ndarray
-    ubg: np.ndarray
-    slices: dict  # group -> slice into g
+def autodiff_nlp(config: ProblemConfig):
+    """The NLP as one SX graph over the whole grid, CasADi differentiating all of it: the
+    first formulation, kept as the reference of the structured one. Returns (nlp, rows)."""
+    n = config.points
+    x, p = symbols(config)
+    r = [x[i] * LENGTH_SCALE_M for i in range(4)]
+    t = x[4] if config.objective in EPIGRAPH_OBJECTIVES else None
+    per_angle, angle_groups = per_angle_function(config, x, p)
+    mapped = per_angle.map(n)(x, p, ca.DM(crank_grid(n)).T)  # (n_groups, n)
+    drows = design_rows(r, p, config.fixes_ground)
+    parts = []
+    for value in drows.values():
+        parts.extend(value if isinstance(value, list) else [value])
+    for i in range(len(angle_groups)):
+        parts.extend(mapped[i, k] for k in range(n))
+    counts = [(g, len(v) if isinstance(v, list) else 1) for g, v in drows.items()]
+    nlp = {"x": x, "p": p, "f": smooth_objective(r, p, config.objective, t), "g": ca.vertcat(*parts)}
+    return nlp, row_layout(counts, angle_groups, n)
 
 
 def unverified_summary(check, config: ProblemConfig) -> str:
@@ -78,12 +97,6 @@ def epigraph_start(r_m, p, config: ProblemConfig) -> float:
     m = model_at(r_m, p, crank_grid(config.points))
     h = np.asarray(epigraph_terms(m, p, config.objective), dtype=float)
     return float(np.nanmax(np.abs(h))) if np.any(np.isfinite(h)) else 1.0
-
-
-def symbols(config: ProblemConfig):
-    """Decision variables x (scaled lengths, and t for min-max objectives) and parameters p."""
-    nx = 5 if config.objective in EPIGRAPH_OBJECTIVES else 4
-    return ca.SX.sym("x", nx), ca.SX.sym("p", len(PARAMETERS))
 
 
 def per_angle_function(config: ProblemConfig, x, p):
@@ -125,12 +138,16 @@ class IpoptDesignSolver:
     warm_builds = 0  # class-wide count of warm-start solvers made (one per solver at most)
 
     def __init__(self, config: ProblemConfig | None = None, ipopt_options: dict | None = None,
-                 prepare_warm_start: bool = False):
+                 prepare_warm_start: bool = False, derivatives: str = "structured", compile: bool = True):
         """Build the NLP. IPOPT's warm-start options can only be set when an ``nlpsol`` is
-        made, so warm starts use a second ``nlpsol`` of the same NLP, which costs about one
-        build: made here with ``prepare_warm_start=True`` (what-if sweeps), otherwise on the
-        first warm start (multi-start studies never pay for it)."""
+        made, so warm starts use a second ``nlpsol`` of the same NLP: made here with
+        ``prepare_warm_start=True`` (what-if sweeps), otherwise on the first warm start.
+        ``derivatives``: "structured" (default) or "autodiff" (module docstring);
+        ``compile``: compile the structured pieces when a C compiler is there."""
+        if derivatives not in DERIVATIVES:
+            raise ValueError(f"derivatives = {derivatives!r}: expected one of {DERIVATIVES}")
         self.config = config or ProblemConfig()
+        self.derivatives, self.compile = derivatives, bool(compile)
         self.options = {**DEFAULT_IPOPT_OPTIONS, **(ipopt_options or {})}
         t0 = time.perf_counter()
         self._build()
@@ -145,43 +162,26 @@ class IpoptDesignSolver:
 
     def _build(self):
         c = self.config
-        n = c.points
-        x, p = symbols(c)
-        r = [x[i] * LENGTH_SCALE_M for i in range(4)]
-        t = x[4] if self.uses_epigraph else None
-        per_angle, angle_groups = per_angle_function(c, x, p)
-        grid = ca.DM(crank_grid(n)).T
-        mapped = per_angle.map(n)(x, p, grid)  # (n_groups, n)
-        drows = design_rows(r, p, c.fixes_ground)
-        parts, names, groups, lb, ub, slices = [], [], [], [], [], {}
-        offset = 0
-
-        def add(group, expr_list):
-            nonlocal offset
-            parts.extend(expr_list)
-            names.extend(row_names(group, len(expr_list)))
-            groups.extend([group] * len(expr_list))
-            lo, hi = ROW_BOUNDS[group]
-            lb.extend([lo] * len(expr_list))
-            ub.extend([hi] * len(expr_list))
-            slices[group] = slice(offset, offset + len(expr_list))
-            offset += len(expr_list)
-
-        for group, value in drows.items():
-            add(group, value if isinstance(value, list) else [value])
-        for i, group in enumerate(angle_groups):
-            add(group, [mapped[i, k] for k in range(n)])
-        self.rows = _Rows(tuple(names), tuple(groups), np.array(lb), np.array(ub), slices)
-        f = smooth_objective(r, p, c.objective, t)
-        nlp = {"x": x, "p": p, "f": f, "g": ca.vertcat(*parts)}
-        self._nlp = nlp
-        self._solver = ca.nlpsol("ankle_design", "ipopt", nlp, self.options)
+        if self.derivatives == "autodiff":
+            self._nlp, self.rows = autodiff_nlp(c)
+            self.evaluation = Evaluation("interpreted", reason="derivatives='autodiff'")
+            self._solver_nlp, derivative_options = self._nlp, {}
+        else:
+            built = pieces(c)
+            functions, self.evaluation = (compile_pieces(built["functions"]) if self.compile
+                                          else (built["functions"], Evaluation("interpreted", reason="compile=False")))
+            self.oracle = GridOracle(c, functions, built)
+            self._nlp, self.rows = self.oracle.nlp, self.oracle.layout
+            self._solver_nlp, derivative_options = self.oracle.nlp_for_solver(), self.oracle.options("ipopt")
+        self._derivative_options = derivative_options
+        self._solver = ca.nlpsol("ankle_design", "ipopt", self._solver_nlp,
+                                 {**self.options, **derivative_options})
         self._warm_solver = None  # the same NLP with warm-start options, made on first use
 
     def _warm(self):
         if self._warm_solver is None:
-            self._warm_solver = ca.nlpsol("ankle_design_warm", "ipopt", self._nlp,
-                                          {**self.options, **WARM_START_OPTIONS})
+            self._warm_solver = ca.nlpsol("ankle_design_warm", "ipopt", self._solver_nlp,
+                                          {**self.options, **self._derivative_options, **WARM_START_OPTIONS})
             type(self).warm_builds += 1
         return self._warm_solver
 
@@ -191,12 +191,27 @@ class IpoptDesignSolver:
                              f"NLP's {self.config.structure_key()}: build another solver")
         return parameter_vector(config, design)
 
+    solver_name = "ipopt"
+
     def solve(self, x0_mm, config: ProblemConfig | None = None, design: Design | None = None,
               seed: int | None = None, warm_start: DesignResult | None = None) -> DesignResult:
         """Solve from ``x0_mm`` (or from a previous result with ``warm_start``). Never
-        raises for a failed solve: the result says so."""
+        raises for a failed solve: the result says so. ``wall_time_s`` is the whole call,
+        verification included (``extra["nlpsol_time_s"]`` the solver's part)."""
+        t_call = time.perf_counter()
         config = config or self.config
         design = design or Design()
+        x0_mm, p, args, lam = self._start(x0_mm, config, design, warm_start)
+        solver = self._solver
+        if lam is not None:
+            args.update(lam)
+            solver = self._warm()
+        run = self._run(solver, args)
+        return self._result(run, x0_mm, config, design, seed, t_call,
+                            warm_started=solver is not self._solver)
+
+    def _start(self, x0_mm, config, design, warm_start):
+        """(x0_mm, p, nlpsol arguments, warm-start multipliers or None)."""
         p = self._parameters(config, design)
         if warm_start is not None:
             x0_mm = warm_start.x
@@ -204,25 +219,35 @@ class IpoptDesignSolver:
         t0_epi = epigraph_start(x0_mm / 1000.0, p, config) if self.uses_epigraph else None
         x0, lbx, ubx = bounds_and_start(config, x0_mm, t0_epi)
         args = dict(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=self.rows.lbg, ubg=self.rows.ubg)
-        solver = self._solver
-        if warm_start is not None and "lam_g" in warm_start.extra:
-            # multipliers only fit the same rows (same objective, grid, measure); otherwise
-            # the previous design alone is the start
-            if (len(warm_start.extra["lam_x"]) == len(x0)
-                    and len(warm_start.extra["lam_g"]) == len(self.rows.lbg)):
-                x0[4:] = np.array(warm_start.extra["x_opt"])[4:].tolist()
-                args.update(x0=x0, lam_g0=warm_start.extra["lam_g"], lam_x0=warm_start.extra["lam_x"])
-                solver = self._warm()
+        lam = None
+        # multipliers only fit the same rows (same objective, grid, measure); otherwise the
+        # previous design alone is the start
+        if (warm_start is not None and "lam_g" in warm_start.extra
+                and len(warm_start.extra["lam_x"]) == len(x0)
+                and len(warm_start.extra["lam_g"]) == len(self.rows.lbg)):
+            x0[4:] = np.array(warm_start.extra["x_opt"])[4:].tolist()
+            lam = {"lam_g0": warm_start.extra["lam_g"], "lam_x0": warm_start.extra["lam_x"]}
+        return x0_mm, p, args, lam
+
+    @staticmethod
+    def _run(solver, args) -> dict:
+        """One nlpsol call: {sol (None if CasADi raised), failure, stats, wall}."""
         t0 = time.perf_counter()
         try:
-            sol = solver(**args)
-            failure = None
+            sol, failure = solver(**args), None
         except RuntimeError as exc:  # CasADi raises on evaluation errors it cannot recover from
             sol, failure = None, str(exc).splitlines()[0]
-        wall = time.perf_counter() - t0
-        stats = solver_stats(solver)
+        return {"sol": sol, "failure": failure, "stats": solver_stats(solver),
+                "wall": time.perf_counter() - t0}
+
+    def _result(self, run, x0_mm, config, design, seed, t_call, warm_started=False,
+                solver=None, extra=None, nit_before=0, message_suffix="") -> DesignResult:
+        """The DesignResult of ``run``, verified on the fine grid."""
+        solver = solver or self.solver_name
+        sol, stats = run["sol"], run["stats"]
         if sol is None:
-            return self._failure(x0_mm, config, seed, wall, stats, failure)
+            return self._failure(x0_mm, config, seed, time.perf_counter() - t_call, stats,
+                                 run["failure"] + message_suffix, solver, nit_before)
         xopt = np.array(sol["x"]).ravel()
         lengths_mm = tuple(float(v) for v in xopt[:4] * LENGTH_SCALE_M * 1000)
         g = np.array(sol["g"]).ravel()
@@ -231,32 +256,35 @@ class IpoptDesignSolver:
         constraints = {grp: g[s].tolist() for grp, s in self.rows.slices.items()}
         active = active_names(constraints, ACTIVE_TOLERANCE)
         success = converged and check.feasible
-        message = stats.get("return_status", "unknown")
+        status = stats.get("return_status", "unknown")
+        message = status
         if not converged:
             message += "; " + unverified_summary(check, config)
         if converged and not check.feasible:
             message += (f"; but the fine-grid check failed: {check.worst_group} violated by "
                         f"{check.max_violation:.3g} > {check.tolerance:g}")
         return DesignResult(
-            solver="ipopt", objective=config.objective, x=lengths_mm, fun=check.fun,
-            success=success, converged=converged, status=stats.get("return_status", "unknown"),
-            message=message, nit=int(stats.get("iter_count", 0)), nfev=int(stats.get("n_call_nlp_f", 0)),
-            wall_time_s=wall, x0=tuple(float(v) for v in x0_mm), seed=seed,
+            solver=solver, objective=config.objective, x=lengths_mm, fun=check.fun,
+            success=success, converged=converged, status=status, message=message + message_suffix,
+            nit=nit_before + int(stats.get("iter_count", 0)), nfev=int(stats.get("n_call_nlp_f", 0)),
+            wall_time_s=time.perf_counter() - t_call, x0=tuple(float(v) for v in x0_mm), seed=seed,
             max_violation=check.max_violation, verify_tolerance=check.tolerance,
             rocker_range_deg=check.rocker_range_deg,
             transmission_angle_extremes_deg=check.transmission_angle_extremes_deg,
             constraints=constraints, active=active,
             extra={"lam_g": np.array(sol["lam_g"]).ravel().tolist(),
                    "lam_x": np.array(sol["lam_x"]).ravel().tolist(),
-                   "x_opt": xopt.tolist(), "warm_started": solver is not self._solver,
-                   "solver_fun": float(sol["f"]), "worst_group": check.worst_group},
+                   "x_opt": xopt.tolist(), "warm_started": warm_started,
+                   "solver_fun": float(sol["f"]), "worst_group": check.worst_group,
+                   "nlpsol_time_s": run["wall"], "derivatives": self.derivatives,
+                   **self.evaluation.as_extra(), **(extra or {})},
         )
 
-    def _failure(self, x0_mm, config, seed, wall, stats, why):
+    def _failure(self, x0_mm, config, seed, wall, stats, why, solver=None, nit_before=0):
         return DesignResult(
-            solver="ipopt", objective=config.objective, x=tuple(float(v) for v in x0_mm),
-            fun=math.nan, success=False, converged=False,
+            solver=solver or self.solver_name, objective=config.objective,
+            x=tuple(float(v) for v in x0_mm), fun=math.nan, success=False, converged=False,
             status=stats.get("return_status", "evaluation_error"), message=why,
-            nit=int(stats.get("iter_count", 0)), nfev=int(stats.get("n_call_nlp_f", 0)),
+            nit=nit_before + int(stats.get("iter_count", 0)), nfev=int(stats.get("n_call_nlp_f", 0)),
             wall_time_s=wall, x0=tuple(float(v) for v in x0_mm), seed=seed,
             verify_tolerance=VERIFY_TOLERANCE)

@@ -16,7 +16,6 @@ grid points (stress, singularity) and the 0.01 deg verification needs a finer NL
 """
 import json
 import math
-import time
 from dataclasses import replace
 
 import casadi as ca
@@ -631,17 +630,15 @@ def test_warm_start_from_another_grid_is_reported_not_raised(solvers72):
 
 
 def test_first_warm_start_costs_no_rebuild():
-    """With the warm-start solver prepared in the build (a lazy one costs about one build on
-    the first warm start, documented in IpoptDesignSolver), a warm re-solve is cheap."""
+    """With the warm-start solver prepared in the build (documented in IpoptDesignSolver),
+    a warm re-solve makes no solver and takes fewer iterations than the cold solve."""
     config = ProblemConfig(objective="compact", points=90)
     solver = IpoptDesignSolver(config, prepare_warm_start=True)
     made = IpoptDesignSolver.warm_builds
     first = solver.solve(_start(config), config=config, design=DESIGN)
     assert first.success
-    t0 = time.perf_counter()
     warm = solver.solve(None, config=replace(config, target_range_deg=81.0), design=DESIGN, warm_start=first)
-    call_s = time.perf_counter() - t0
-    assert warm.success
-    # a re-solve of the built NLP costs a few IPOPT iterations, far less than building it
-    assert call_s < 0.5 * solver.build_time_s, (call_s, solver.build_time_s)
+    assert warm.success and warm.extra["warm_started"]
+    # a re-solve of the built NLP from the previous optimum and multipliers: a few iterations
+    assert warm.nit < first.nit, (warm.nit, first.nit)
     assert IpoptDesignSolver.warm_builds == made

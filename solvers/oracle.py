@@ -1,0 +1,160 @@
+"""The full-grid NLP's functions built from small per-crank-angle pieces.
+
+Every per-angle constraint row depends on the 4-5 decision variables only, so the
+constraint Jacobian is N dense 9x5 blocks and the Hessian of the Lagrangian a sum of N
+5x5 matrices. Left to itself, CasADi differentiates the whole N-angle expression graph
+(0.65 s to build at N = 360, and sparse-matrix bookkeeping at every evaluation). Here the
+per-angle rows, their Jacobian and the Hessian of lambda . rows are three small SX
+Functions of (x, p, theta2[, lambda]), mapped over the grid (the Hessians summed by the
+map itself) and handed to ``nlpsol`` as its derivative functions (``jac_fg``/``hess_lag``
+for ``sqpmethod``, ``grad_f``/``jac_g``/``hess_lag`` for IPOPT). The rows are exactly
+those of :func:`formulation.problem.per_angle_rows` and
+:func:`formulation.problem.design_rows`, in the order of :class:`solvers.ipopt` (design
+rows first, then group by group, angle by angle).
+
+The small Functions can be code-generated and compiled (:mod:`solvers.compiled`); the
+interpreted ones are the fall-back and the reference they are tested against.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from formulation.cycle import crank_grid
+from formulation.problem import (EPIGRAPH_OBJECTIVES, LENGTH_SCALE_M, PARAMETERS, ROW_BOUNDS, ProblemConfig, design_rows,
+                                 per_angle_rows, row_names, smooth_objective)
+
+
+def symbols(config: ProblemConfig):
+    """Decision variables x (scaled lengths, and t for min-max objectives) and parameters p."""
+    nx = 5 if config.objective in EPIGRAPH_OBJECTIVES else 4
+    return ca.SX.sym("x", nx), ca.SX.sym("p", len(PARAMETERS))
+
+
+@dataclass(frozen=True)
+class RowLayout:
+    """Names, groups, bounds and slices of the NLP's rows (design rows, then per angle)."""
+
+    names: tuple
+    groups: tuple
+    lbg: np.ndarray
+    ubg: np.ndarray
+    slices: dict  # group -> slice into g
+
+
+def pieces(config: ProblemConfig) -> dict:
+    """The small SX Functions of one NLP structure, and the design/angle group names.
+
+    * ``angle``: (x, p, theta2) -> rows (m);
+    * ``angle_jac``: (x, p, theta2) -> vec(d rows / dx) (m nx, column-major);
+    * ``angle_hess``: (x, p, theta2, lam) -> d2 (lam . rows) / dx2 (nx x nx);
+    * ``design``: (x, p) -> design rows (nd); ``design_jac``; ``design_hess`` (x, p, lam);
+    * ``objective``: (x, p) -> f; ``objective_grad``; ``objective_hess``.
+    """
+    x, p = symbols(config)
+    r = [x[i] * LENGTH_SCALE_M for i in range(4)]
+    t = x[4] if x.numel() > 4 else None
+    theta = ca.SX.sym("theta2")
+    angle_rows = per_angle_rows(r, p, theta, config.objective, config.singularity_measure, t)
+    rows = ca.vertcat(*angle_rows.values())
+    m = rows.numel()
+    lam = ca.SX.sym("lam", m)
+    jac = ca.jacobian(rows, x)
+    drows = design_rows(r, p, config.fixes_ground)
+    design_groups, dparts = [], []
+    for group, value in drows.items():
+        values = value if isinstance(value, list) else [value]
+        design_groups.append((group, len(values)))
+        dparts.extend(values)
+    d = ca.vertcat(*dparts)
+    lam_d = ca.SX.sym("lam", d.numel())
+    f = smooth_objective(r, p, config.objective, t)
+    f = f if isinstance(f, ca.SX) else ca.SX(f)
+    fns = {
+        "angle": ca.Function("angle", [x, p, theta], [rows]),
+        "angle_jac": ca.Function("angle_jac", [x, p, theta], [ca.vec(ca.densify(jac))]),
+        "angle_hess": ca.Function("angle_hess", [x, p, theta, lam],
+                                  [ca.densify(ca.hessian(ca.dot(lam, rows), x)[0])]),
+        "design": ca.Function("design", [x, p], [d]),
+        "design_jac": ca.Function("design_jac", [x, p], [ca.densify(ca.jacobian(d, x))]),
+        "design_hess": ca.Function("design_hess", [x, p, lam_d],
+                                   [ca.densify(ca.hessian(ca.dot(lam_d, d), x)[0])]),
+        "objective": ca.Function("objective", [x, p], [f]),
+        "objective_grad": ca.Function("objective_grad", [x, p], [ca.densify(ca.gradient(f, x))]),
+        "objective_hess": ca.Function("objective_hess", [x, p], [ca.densify(ca.hessian(f, x)[0])]),
+    }
+    return {"functions": fns, "angle_groups": list(angle_rows), "design_groups": design_groups,
+            "nx": x.numel(), "np": p.numel(), "m": m}
+
+
+def row_layout(design_groups, angle_groups, n: int) -> RowLayout:
+    names, groups, lb, ub, slices, offset = [], [], [], [], {}, 0
+    for group, count in list(design_groups) + [(g, n) for g in angle_groups]:
+        names.extend(row_names(group, count))
+        groups.extend([group] * count)
+        lo, hi = ROW_BOUNDS[group]
+        lb.extend([lo] * count)
+        ub.extend([hi] * count)
+        slices[group] = slice(offset, offset + count)
+        offset += count
+    return RowLayout(tuple(names), tuple(groups), np.array(lb), np.array(ub), slices)
+
+
+class GridOracle:
+    """The NLP on an N-angle grid as MX Functions calling the small pieces.
+
+    ``nlp`` is always built on the interpreted pieces, so CasADi can differentiate it to
+    any order (:mod:`solvers.parametric`); the solver's Functions (:meth:`nlp_for_solver`,
+    :meth:`options`) call ``functions`` instead when given, e.g. the compiled pieces.
+    """
+
+    def __init__(self, config: ProblemConfig, functions: dict | None = None, built: dict | None = None):
+        built = built or pieces(config)
+        self.config = config
+        self.nx, self.np, self.m = built["nx"], built["np"], built["m"]
+        self.layout = row_layout(built["design_groups"], built["angle_groups"], config.points)
+        self.nd = sum(c for _, c in built["design_groups"])
+        self.nlp = self._assemble(built["functions"])["nlp"]
+        self._solver_parts = self._assemble(functions or built["functions"])
+
+    def _assemble(self, fn: dict) -> dict:
+        n, m, nx = self.config.points, self.m, self.nx
+        x, p = ca.MX.sym("x", nx), ca.MX.sym("p", self.np)
+        lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", len(self.layout.lbg))
+        grid = ca.DM(crank_grid(n)).T
+        rows = fn["angle"].map(n, "serial")(x, p, grid)  # m x n: column k is angle k
+        # group-major order: every transmission_min[k], then every transmission_max[k], ...
+        g = ca.vertcat(fn["design"](x, p), ca.reshape(rows.T, m * n, 1))
+        blocks = fn["angle_jac"].map(n, "serial")(x, p, grid)  # (m nx) x n, vec(J_k) per column
+        jac_g = ca.vertcat(fn["design_jac"](x, p), ca.reshape(blocks.T, m * n, nx))
+        f, grad_f = fn["objective"](x, p), fn["objective_grad"](x, p)
+        hess_sum = fn["angle_hess"].map("angle_hess_sum", "serial", n, [0, 1], [0])
+        hess = (lam_f * fn["objective_hess"](x, p) + fn["design_hess"](x, p, lam_g[:self.nd])
+                + hess_sum(x, p, grid, ca.reshape(lam_g[self.nd:], n, m).T))
+        xp, lxp = ["x", "p"], ["x", "p", "lam_f", "lam_g"]
+        return {
+            "nlp": {"x": x, "p": p, "f": f, "g": g},
+            "jac_fg": ca.Function("nlp_jac_fg", [x, p], [f, grad_f, g, jac_g], xp,
+                                  ["f", "grad_f_x", "g", "jac_g_x"]),
+            "grad_f": ca.Function("nlp_grad_f", [x, p], [f, grad_f], xp, ["f", "grad_f_x"]),
+            "jac_g": ca.Function("nlp_jac_g", [x, p], [g, jac_g], xp, ["g", "jac_g_x"]),
+            "hess_lag": ca.Function("nlp_hess_l", [x, p, lam_f, lam_g], [hess], lxp, ["hess_gamma_x_x"]),
+            "hess_lag_triu": ca.Function("nlp_hess_l", [x, p, lam_f, lam_g], [ca.triu(hess)], lxp,
+                                         ["triu_hess_gamma_x_x"]),
+        }
+
+    def nlp_for_solver(self) -> dict:
+        return self._solver_parts["nlp"]
+
+    def function(self, name: str) -> ca.Function:
+        """One of the solver's Functions: jac_fg, grad_f, jac_g, hess_lag, hess_lag_triu."""
+        return self._solver_parts[name]
+
+    def options(self, solver: str) -> dict:
+        """The derivative options of ``nlpsol`` for ``solver`` ("sqpmethod" or "ipopt")."""
+        s = self._solver_parts
+        if solver == "ipopt":
+            return {"grad_f": s["grad_f"], "jac_g": s["jac_g"], "hess_lag": s["hess_lag_triu"]}
+        return {"jac_fg": s["jac_fg"], "hess_lag": s["hess_lag"]}
