@@ -110,29 +110,51 @@ class GridOracle:
     :meth:`options`) call ``functions`` instead when given, e.g. the compiled pieces.
     """
 
-    def __init__(self, config: ProblemConfig, functions: dict | None = None, built: dict | None = None):
+    def __init__(self, config: ProblemConfig, functions: dict | None = None, built: dict | None = None,
+                 slots: int | None = None):
+        """``slots``: instead of the config's fixed grid, K crank angles that are NLP
+        parameters, with a 0/1 mask each (the constraint-exchange solver): p is then
+        (p, angles, mask), and a masked slot's rows are a constant inside their bounds."""
         built = built or pieces(config)
-        self.config = config
+        self.config, self.slots = config, slots
         self.nx, self.np, self.m = built["nx"], built["np"], built["m"]
-        self.layout = row_layout(built["design_groups"], built["angle_groups"], config.points)
+        self.n = slots if slots is not None else config.points
+        self.layout = row_layout(built["design_groups"], built["angle_groups"], self.n)
         self.nd = sum(c for _, c in built["design_groups"])
+        lb = np.array([ROW_BOUNDS[g][0] for g in built["angle_groups"]])
+        self._idle = ca.DM(np.where(np.isfinite(lb), 1.0, -1.0))  # strictly inside the bounds
         self.nlp = self._assemble(built["functions"])["nlp"]
         self._solver_parts = self._assemble(functions or built["functions"])
 
     def _assemble(self, fn: dict) -> dict:
-        n, m, nx = self.config.points, self.m, self.nx
-        x, p = ca.MX.sym("x", nx), ca.MX.sym("p", self.np)
+        n, m, nx = self.n, self.m, self.nx
+        x = ca.MX.sym("x", nx)
         lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", len(self.layout.lbg))
-        grid = ca.DM(crank_grid(n)).T
+        lam_angles = ca.reshape(lam_g[self.nd:], n, m).T  # m x n
+        if self.slots is None:
+            p = p_nlp = ca.MX.sym("p", self.np)
+            grid, mask = ca.DM(crank_grid(n)).T, None
+        else:
+            p_nlp = ca.MX.sym("p", self.np + 2 * n)  # (p, slot angles, slot mask)
+            p, grid, mask = p_nlp[:self.np], p_nlp[self.np:self.np + n].T, p_nlp[self.np + n:].T
         rows = fn["angle"].map(n, "serial")(x, p, grid)  # m x n: column k is angle k
+        blocks = fn["angle_jac"].map(n, "serial")(x, p, grid)  # (m nx) x n, vec(J_k) per column
+        if mask is not None:
+            ones = ca.DM.ones(m, 1)
+            rows = rows * ca.repmat(mask, m, 1) + ca.mtimes(self._idle, 1 - mask)
+            blocks = blocks * ca.repmat(mask, m * nx, 1)
+            lam_angles = lam_angles * ca.mtimes(ones, mask)
         # group-major order: every transmission_min[k], then every transmission_max[k], ...
         g = ca.vertcat(fn["design"](x, p), ca.reshape(rows.T, m * n, 1))
-        blocks = fn["angle_jac"].map(n, "serial")(x, p, grid)  # (m nx) x n, vec(J_k) per column
         jac_g = ca.vertcat(fn["design_jac"](x, p), ca.reshape(blocks.T, m * n, nx))
         f, grad_f = fn["objective"](x, p), fn["objective_grad"](x, p)
         hess_sum = fn["angle_hess"].map("angle_hess_sum", "serial", n, [0, 1], [0])
         hess = (lam_f * fn["objective_hess"](x, p) + fn["design_hess"](x, p, lam_g[:self.nd])
-                + hess_sum(x, p, grid, ca.reshape(lam_g[self.nd:], n, m).T))
+                + hess_sum(x, p, grid, lam_angles))
+        return self._functions(x, p_nlp, lam_f, lam_g, f, grad_f, g, jac_g, hess)
+
+    @staticmethod
+    def _functions(x, p, lam_f, lam_g, f, grad_f, g, jac_g, hess) -> dict:
         xp, lxp = ["x", "p"], ["x", "p", "lam_f", "lam_g"]
         return {
             "nlp": {"x": x, "p": p, "f": f, "g": g},

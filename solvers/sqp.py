@@ -1,0 +1,93 @@
+"""The full-grid NLP by sequential quadratic programming, the fast path, with IPOPT behind it.
+
+The same NLP as :class:`solvers.ipopt.IpoptDesignSolver` (every crank angle's rows, the
+same structured and compiled derivatives) solved by CasADi's ``sqpmethod`` with the dense
+active-set QP solver qpOASES: 4-5 variables and a few thousand rows make each QP cheap,
+and a handful of full Newton steps from a crank-rocker start reach the optimum.
+
+A full SQP step is not kept inside the region where the linkage assembles (an arccos
+argument can leave [-1, 1] from a start near the Grashof limit, and the QP or a line search
+then meets NaN), so the fast path can fail. When it does (not converged, NaN, or a design
+the fine-grid check rejects), IPOPT solves the same NLP from where the SQP stopped (if that
+point is finite, else from the start), and the result says so: ``extra["fast_path"]`` is
+"sqp" or "ipopt fallback", with the SQP's status and iterations.
+"""
+from __future__ import annotations
+
+import time
+
+import casadi as ca
+import numpy as np
+
+from formulation.design import Design
+from formulation.problem import ProblemConfig
+from .ipopt import IpoptDesignSolver
+from .quiet import c_stdout_silenced
+from .result import DesignResult
+
+SQP_OPTIONS = {
+    "qpsol": "qpoases",
+    "qpsol_options": {"printLevel": "none", "error_on_fail": False},
+    # IPOPT's own tolerances (solvers.ipopt): both paths stop at the same optimum
+    "tol_pr": 1e-9,
+    "tol_du": 1e-9,
+    "max_iter": 100,
+    "print_header": False,
+    "print_iteration": False,
+    "print_status": False,
+    "print_time": False,
+    "error_on_fail": False,
+    "calc_lam_p": False,
+    # a NaN met by a full step is part of the fast path's normal failure, reported in the result
+    "show_eval_warnings": False,
+}
+
+
+class SqpDesignSolver(IpoptDesignSolver):
+    """``sqpmethod`` + qpOASES on the full-grid NLP, IPOPT as the fall-back; same ``solve``
+    signature and result type as :class:`~solvers.ipopt.IpoptDesignSolver`."""
+
+    solver_name = "sqp"
+
+    def __init__(self, config: ProblemConfig | None = None, ipopt_options: dict | None = None,
+                 sqp_options: dict | None = None, compile: bool = True):
+        self.sqp_options = {**SQP_OPTIONS, **(sqp_options or {})}
+        super().__init__(config, ipopt_options, derivatives="structured", compile=compile)
+
+    def _build(self):
+        super()._build()  # the oracle and IPOPT (the fall-back), then the SQP on the same Functions
+        with c_stdout_silenced():
+            self._sqp = ca.nlpsol("ankle_design_sqp", "sqpmethod", self._solver_nlp,
+                                  {**self.sqp_options, **self.oracle.options("sqpmethod")})
+
+    def solve(self, x0_mm, config: ProblemConfig | None = None, design: Design | None = None,
+              seed: int | None = None, warm_start: DesignResult | None = None) -> DesignResult:
+        t_call = time.perf_counter()
+        config = config or self.config
+        design = design or Design()
+        x0_mm, p, args, lam = self._start(x0_mm, config, design, warm_start)
+        sqp_args = {**args, **(lam or {})}
+        with c_stdout_silenced():
+            run = self._run(self._sqp, sqp_args)
+        fast = {"fast_path": "sqp", "sqp_status": run["stats"].get("return_status", "evaluation_error"),
+                "sqp_iterations": int(run["stats"].get("iter_count", 0))}
+        result = self._result(run, x0_mm, config, design, seed, t_call,
+                              warm_started=lam is not None, extra=fast)
+        if result.success:
+            return result
+        # the fall-back: IPOPT from the SQP's last point when it is usable, else the start
+        x_last = np.array(run["sol"]["x"]).ravel() if run["sol"] is not None else None
+        ipopt_args = dict(args)
+        restart = "start"
+        if x_last is not None and np.all(np.isfinite(x_last)):
+            lbx, ubx = np.array(args["lbx"]), np.array(args["ubx"])
+            ipopt_args["x0"] = np.clip(x_last, lbx, ubx).tolist()
+            restart = "sqp's last point"
+        fallback = self._run(self._solver, ipopt_args)
+        fast.update(fast_path="ipopt fallback", fallback_from=restart,
+                    sqp_message=result.message.split(";")[0])
+        return self._result(fallback, x0_mm, config, design, seed, t_call, extra=fast,
+                            nit_before=fast["sqp_iterations"],
+                            message_suffix=f"; the SQP stopped ({fast['sqp_status']} after "
+                                           f"{fast['sqp_iterations']} iterations), IPOPT solved from the {restart}")
+
