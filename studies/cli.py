@@ -43,7 +43,11 @@ class OneLineParser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {' '.join(str(message).split())}\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The parser of every subcommand, or, with ``command`` (a name in SUBCOMMANDS), one in
+    which only that subcommand has its options: the other subcommands' modules are then not
+    imported, so `ankle-design optimize` does not pay for the imports of reproduce's
+    figures or compare's tables (start-up time; tests/test_startup.py)."""
     parser = OneLineParser(
         prog="ankle-design",
         description="Optimal design of the crank-rocker ankle-rehabilitation device.",
@@ -53,9 +57,17 @@ def build_parser() -> argparse.ArgumentParser:
         # no abbreviations: a --config file defers to the options given, which must be
         # recognisable by their full names
         p = sub.add_parser(name, help=help_text, description=help_text, allow_abbrev=False)
-        importlib.import_module(module).add_arguments(p)
+        if command is None or name == command:
+            importlib.import_module(module).add_arguments(p)
         p.set_defaults(_module=module)
     return parser
+
+
+def _command(argv) -> str | None:
+    """The subcommand named by ``argv``, or None (no arguments, --help, a misspelt
+    command: then the whole parser reports it). The top-level parser has no option but
+    --help, so a subcommand is always the first argument."""
+    return argv[0] if argv and argv[0] in SUBCOMMANDS else None
 
 
 def _parse(parser: argparse.ArgumentParser, argv):
@@ -69,9 +81,10 @@ def _parse(parser: argparse.ArgumentParser, argv):
 
 
 def main(argv=None) -> int:
-    parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser(_command(argv))
     args = _parse(parser, argv)
-    args._argv = list(sys.argv[1:] if argv is None else argv)  # which options were given
+    args._argv = argv  # which options were given
     module = importlib.import_module(args._module)
     try:
         prepared = module.prepare(args)
