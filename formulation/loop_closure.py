@@ -10,7 +10,6 @@ branch of eqs 6-9), so the two can be compared as two formulations.
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import fsolve
 
 
 def loop_residual(r1, r2, r3, r4, theta2, theta3, theta4):
@@ -39,6 +38,10 @@ def _initial_guess(r1, r2, r3, r4, theta2):
 def solve_loop_closure(r1, r2, r3, r4, theta2, xtol=1e-14):
     """theta3, theta4 (radians, continuous) at each crank angle of the increasing array
     ``theta2``. Raises RuntimeError when Newton fails at some angle."""
+    # scipy.optimize (~0.3 s to import) only when the check is run, not for every importer
+    # (studies.reproduce; tests/test_startup.py)
+    from scipy.optimize import fsolve
+
     theta2 = np.asarray(theta2, dtype=float)
     out = np.empty((theta2.size, 2))
     x = _initial_guess(r1, r2, r3, r4, theta2[0])

@@ -13,17 +13,18 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-from matplotlib.animation import PillowWriter
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 
 from formulation.design import LinkLengths
 from formulation.grashof import describe_failure
 from formulation.kinematics import dead_centre_crank_angles, joint_positions, rocker_range
 
 from .atomic import atomic_path
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 FORMATS = ("png", "pdf")
 LINK_COLOURS = {"ground": "0.45", "crank": "tab:blue", "coupler": "tab:orange", "rocker": "tab:green"}
@@ -32,6 +33,11 @@ _PDF_METADATA = {"CreationDate": None, "ModDate": None, "Producer": None}
 
 
 def _figure(width_in=6.4, height_in=4.0, **kw) -> Figure:
+    # matplotlib (~0.25 s to import) only when a figure is drawn: this module is imported
+    # by studies that do not always draw (tests/test_startup.py)
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
     fig = Figure(figsize=(width_in, height_in), layout="constrained", **kw)
     FigureCanvasAgg(fig)
     return fig
@@ -255,6 +261,8 @@ def plot_mechanism_poses(lengths_mm, crank_angles_deg: Sequence[float], stem, *,
 
 def animate_cycle(lengths_mm, path, *, frames: int = 72, fps: int = 12, dpi: int = 80) -> Path:
     """An animated GIF of one crank turn (matplotlib.animation's PillowWriter), atomically."""
+    from matplotlib.animation import PillowWriter  # not at the top: see _figure
+
     r = _lengths(lengths_mm)
     if isinstance(frames, bool) or not isinstance(frames, int) or frames < 2:
         raise ValueError(f"frames = {frames!r}: expected a whole number >= 2")
