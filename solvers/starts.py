@@ -3,7 +3,6 @@ length box, kept only when the linkage is a crank-rocker with the configured mar
 from __future__ import annotations
 
 import numpy as np
-from scipy.stats import qmc
 
 from formulation.design import LinkLengths
 from formulation.grashof import crank_rotation_margins
@@ -15,6 +14,11 @@ def crank_rocker_starts(n: int, config: ProblemConfig, seed: int = 0, max_draws:
 
     With a fixed ground length (``config.ground_mm``) r1 is set to it.
     """
+    # scipy.stats takes ~0.25 s to import; imported here, not at the top, so that the
+    # modules that import this one (every IPOPT run of the CLI) do not pay for it unless
+    # starts are drawn (tests/test_startup.py)
+    from scipy.stats import qmc
+
     if n < 1:
         raise ValueError(f"n = {n!r}: expected at least one start")
     sampler = qmc.Sobol(d=4, scramble=True, seed=seed)
