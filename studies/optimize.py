@@ -20,7 +20,10 @@ from formulation.problem import MAX_POINTS, OBJECTIVES, ProblemConfig
 
 from .validate import MAX_SEED, MAX_STARTS, check_count, check_load, finite_float
 
-SOLVERS = ("ipopt", "ipopt-exchange", "de")
+SOLVERS = ("ipopt", "sqp", "ipopt-exchange", "sqp-exchange", "de")  # solvers.registry's, and DE
+# extra entries too large for --json (one value per row); the rest (the fast path taken, how
+# the NLP was evaluated, rounds) is printed
+_BULKY_EXTRA = ("lam_g", "lam_x", "x_opt", "slot_angles_deg")
 PAPER_READINGS = ("printed", "intended")
 
 
@@ -33,7 +36,7 @@ class OptimizeConfig:
     fields (ProblemConfig.points <= 3600, the physical ranges of formulation.design).
     """
 
-    solver: Literal["ipopt", "ipopt-exchange", "de"] = "ipopt"
+    solver: Literal["ipopt", "sqp", "ipopt-exchange", "sqp-exchange", "de"] = "ipopt"
     seed: int = 0
     starts: int = 8  # IPOPT: generated starts, the best verified result is returned
     paper_reading: Literal["printed", "intended"] | None = None
@@ -55,9 +58,9 @@ class OptimizeConfig:
             if self.solver != "de" or self.problem.objective != "paper":
                 raise DesignError(f"OptimizeConfig.paper_reading = {self.paper_reading!r}: only "
                                   "with solver 'de' and objective 'paper'")
-        if not isinstance(self.sensitivity, bool) or (self.sensitivity and self.solver != "ipopt"):
+        if not isinstance(self.sensitivity, bool) or (self.sensitivity and self.solver not in ("ipopt", "sqp")):
             raise DesignError(f"OptimizeConfig.sensitivity = {self.sensitivity!r}: only with solver 'ipopt' "
-                              "(the full-grid NLP's multipliers)")
+                              "or 'sqp' (the full-grid NLP's multipliers)")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -69,9 +72,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="TOML file whose keys mirror OptimizeConfig ([problem], [design.load], ...); "
         "options given here override it (default: none)")
     arg("--solver", choices=SOLVERS, default=None,
-        help="ipopt: the full-grid NLP; ipopt-exchange: the same problem by constraint exchange "
-        f"(IPOPT on a few crank angles, checked on the full grid; faster); de: differential "
-        f"evolution (default: {o.solver})")
+        help="ipopt: the full-grid NLP by IPOPT; sqp: the same NLP by SQP (qpOASES), IPOPT when it "
+        "fails; ipopt-exchange / sqp-exchange: the same problem by constraint exchange (a few crank "
+        f"angles at a time, checked on the full grid); de: differential evolution (default: {o.solver})")
     arg("--objective", choices=OBJECTIVES, default=None,
         help="paper: |min theta4| (eq 30), deg; transmission: max|gamma - 90 deg|, deg; torque: "
         f"peak input torque, N m; compact: sum of lengths, mm (default: {c.objective})")
@@ -149,12 +152,11 @@ def solve(config: OptimizeConfig):
 def solve_with_solver(config: OptimizeConfig):
     """(DesignResult, the built IPOPT solver or None)."""
     problem, design = config.problem, config.design
-    if config.solver in ("ipopt", "ipopt-exchange"):
-        from solvers.exchange import ExchangeDesignSolver
-        from solvers.ipopt import IpoptDesignSolver
+    if config.solver != "de":
         from solvers.multistart import best_of_starts
+        from solvers.registry import build_solver
 
-        solver = (IpoptDesignSolver if config.solver == "ipopt" else ExchangeDesignSolver)(problem)
+        solver = build_solver(config.solver, problem)
         return best_of_starts(solver, problem, design, seed=config.seed, n_starts=config.starts), solver
     from solvers import de
 
@@ -178,7 +180,7 @@ def execute(args, config: OptimizeConfig) -> int:
         sensitivity = optimum_sensitivity(solver, result, config.problem, config.design)
     if args.json:
         d = result.to_dict()
-        d.pop("extra", None)
+        d["extra"] = {k: v for k, v in d.get("extra", {}).items() if k not in _BULKY_EXTRA}
         if config.sensitivity:
             d["sensitivity"] = sensitivity.to_dict() if sensitivity else None
         print(json.dumps(d))
