@@ -27,7 +27,7 @@ from studies.robustness import RobustnessConfig, Variant
 from studies.tolerance import ToleranceConfig
 
 Problem = ProblemConfig  # the design problem: objective, grid, bounds, target swing, limits
-SolverName = Literal["ipopt", "ipopt-exchange", "de"]
+SolverName = Literal["ipopt", "sqp", "ipopt-exchange", "sqp-exchange", "de"]
 
 __all__ = ["CompareConfig", "CycleAnalysis", "Design", "DesignResult", "ExternalLoad", "LinkLengths",
            "LoadModel", "Patient", "PatientsConfig", "Problem", "ProblemConfig", "ReproduceConfig",
@@ -108,8 +108,9 @@ def solve(problem: ProblemConfig | None = None, solver: SolverName = "ipopt", st
     problem : ProblemConfig (alias ``Problem``), optional
         Objective (``paper`` deg, ``transmission`` deg, ``torque`` N m, ``compact`` mm), crank
         grid, length box (mm), target swing (deg), transmission limits (deg), fixed ground (mm).
-    solver : {"ipopt", "ipopt-exchange", "de"}
-        The full-grid NLP, the same NLP by constraint exchange, or differential evolution.
+    solver : {"ipopt", "sqp", "ipopt-exchange", "sqp-exchange", "de"}
+        The full-grid NLP by IPOPT or by SQP (the fast path, IPOPT behind it), the same
+        problem by constraint exchange (either inner solver), or differential evolution.
     starts : int
         IPOPT: generated starts (1..100); the best verified result is returned. DE ignores it.
     seed : int
