@@ -1,5 +1,37 @@
 """The independent check every returned design goes through: the numpy model on a fine
-crank grid (0.01 deg steps by default), all constraint groups, the exact range."""
+crank grid (0.01 deg steps by default), all constraint groups, the exact range.
+
+Two ways to the same numbers (:func:`verify`'s ``method``):
+
+* ``"exhaustive"``: the numpy model (:func:`formulation.problem.evaluate_rows`,
+  :func:`formulation.problem.objective_value`) at every angle of the fine grid, 36 000
+  angles; the reference.
+* ``"refine"`` (the default): the same model, the same functions, on a subset of the same
+  grid: every ``COARSE_STRIDE``-th fine angle (the coarse grid, 0.5 deg), then every fine
+  angle within one coarse cell of a coarse local extreme of any group's rows (the local
+  minima of a lower-bounded row, the local maxima of an upper-bounded one, the local maxima
+  of the objective's |gamma - 90 deg| or |T|; the grid wraps around 2 pi). The maximum of
+  each group's violation, and the objective, are taken over the coarse and refined angles.
+
+Why that is the fine-grid maximum: let the worst fine angle of a row lie between the coarse
+angles c_L and c_R. If the row's values on the fine grid rise monotonically from c_L - 1 cell
+to that angle and fall to c_R + 1 cell (no second local extreme of the row within two coarse
+cells of its worst one), the better of c_L and c_R is a coarse local extreme and its two
+neighbouring cells, refined, hold the worst angle. So "refine" returns *exactly* (bitwise)
+the fine-grid numbers of "exhaustive" when every row's extremes are separated by more than
+two coarse cells (1 deg); each fine angle's value does not depend on which other angles are
+evaluated with it (numpy's elementwise functions; tests/test_verify_fast.py checks this,
+and checks refine == exhaustive on random designs, near the Grashof limit and on the
+solvers' optima). The model's rows are smooth in theta2 on a crank-rocker (the kinks of the
+stress rows' |.| and max are local minima, never maxima), with extremes far apart except
+near a change point, where the narrow peaks sit at theta2 = 0 or 180 deg, coarse angles
+whose neighbourhoods are refined.
+
+"refine" falls back to "exhaustive" when a coarse or refined value is not finite (NaN or
+inf: the design is at the edge of the model; the exhaustive path then reports it exactly as
+before), when more than a quarter of the coarse cells would be refined, or when the fine
+grid is not a whole number of coarse cells.
+"""
 from __future__ import annotations
 
 import math
@@ -10,11 +42,16 @@ import numpy as np
 from formulation.design import MAX_LINK_LENGTH_M, Design, LinkLengths
 from formulation.grashof import GrashofClass, classify
 from formulation.kinematics import rocker_range, transmission_angle_extremes
-from formulation.problem import (LENGTH_SCALE_M, ProblemConfig, evaluate_rows, max_violation, objective_value,
-                                 parameter_vector)
+from formulation.problem import (EPIGRAPH_OBJECTIVES, LENGTH_SCALE_M, ROW_BOUNDS, ProblemConfig, design_rows,
+                                 evaluate_rows, max_violation, objective_value, parameter_vector,
+                                 per_angle_rows)
 
 FINE_STEP_DEG = 0.01
 VERIFY_TOLERANCE = 1e-4  # normalised rows: 1e-4 rad of gamma, 0.01 % of the stress limit
+#: fine angles per coarse cell of the "refine" method (0.5 deg at the 0.01 deg grid)
+COARSE_STRIDE = 50
+METHODS = ("refine", "exhaustive")
+_MIN_COARSE_POINTS = 16
 
 
 @dataclass(frozen=True)
@@ -29,14 +66,24 @@ class Verification:
     tolerance: float
 
 
+def _fine_points(step_deg: float) -> int:
+    return int(round(360.0 / step_deg))
+
+
 def fine_grid(step_deg: float = FINE_STEP_DEG) -> np.ndarray:
-    n = int(round(360.0 / step_deg))
+    n = _fine_points(step_deg)
     return np.arange(n) * (2 * np.pi / n)
 
 
 def verify(lengths_mm, config: ProblemConfig, design: Design | None = None,
-           tolerance: float = VERIFY_TOLERANCE, step_deg: float = FINE_STEP_DEG) -> Verification:
-    """Check a design on the fine grid; never raises for a bad design, reports it."""
+           tolerance: float = VERIFY_TOLERANCE, step_deg: float = FINE_STEP_DEG,
+           method: str = "refine") -> Verification:
+    """Check a design on the fine grid; never raises for a bad design, reports it.
+
+    ``method`` = ``"refine"`` (coarse grid, then the fine grid near each row's extremes) or
+    ``"exhaustive"`` (every fine angle): the same numbers (module docstring)."""
+    if method not in METHODS:
+        raise ValueError(f"method = {method!r}: expected one of {METHODS}")
     design = design or Design()
     r = np.asarray(lengths_mm, dtype=float) / 1000.0
     nan2 = (math.nan, math.nan)
@@ -46,9 +93,14 @@ def verify(lengths_mm, config: ProblemConfig, design: Design | None = None,
     if cls is not GrashofClass.CRANK_ROCKER:
         return Verification(False, math.inf, "grashof", math.nan, math.nan, nan2, cls.value, tolerance)
     p = parameter_vector(config, design)
-    theta2 = fine_grid(step_deg)
-    with np.errstate(invalid="ignore"):
-        rows = evaluate_rows(r, p, config, theta2)
+    found = _refined(r, p, config, _fine_points(step_deg)) if method == "refine" else None
+    if found is None:
+        theta2 = fine_grid(step_deg)
+        with np.errstate(invalid="ignore"):
+            rows = evaluate_rows(r, p, config, theta2)
+        fun = float(objective_value(r, p, config.objective, theta2))
+    else:
+        rows, fun = found
     worst, worst_group = 0.0, None
     for g, v in rows.items():
         one = max_violation({g: v})
@@ -66,9 +118,69 @@ def verify(lengths_mm, config: ProblemConfig, design: Design | None = None,
         feasible=bool(worst <= tolerance),
         max_violation=float(worst),
         worst_group=worst_group,
-        fun=float(objective_value(r, p, config.objective, theta2)),
+        fun=fun,
         rocker_range_deg=math.degrees(float(rocker_range(*r))),
         transmission_angle_extremes_deg=(math.degrees(float(g_lo)), math.degrees(float(g_hi))),
         grashof=cls.value,
         tolerance=tolerance,
     )
+
+
+def _cells_around(peaks: np.ndarray) -> np.ndarray:
+    """Coarse cells (cell i: from coarse angle i to i + 1) next to a coarse peak."""
+    return np.flatnonzero(peaks | np.roll(peaks, -1))
+
+
+def _refined(r, p, config: ProblemConfig, n: int):
+    """(rows, fun) of the "refine" method, rows in :func:`evaluate_rows`' order with the
+    per-angle groups on the coarse and refined angles; None when it does not apply."""
+    k = COARSE_STRIDE
+    m = n // k
+    if n % k or m < _MIN_COARSE_POINTS:
+        return None
+    step = 2 * np.pi / n  # angle j of the fine grid is j * step, bitwise as in fine_grid
+    objective = config.objective
+    epigraph = objective in EPIGRAPH_OBJECTIVES
+    with np.errstate(invalid="ignore", divide="ignore"):
+        # t = 0: epigraph_neg = 0 + h = h, the objective's per-angle term (only to locate it)
+        coarse = per_angle_rows(r, p, np.arange(0, n, k) * step,
+                                objective if epigraph else "compact", config.singularity_measure,
+                                t=0.0 if epigraph else None)
+    h = coarse.pop("epigraph_neg", None)
+    coarse.pop("epigraph_pos", None)
+    groups = list(coarse)
+    # "badness": larger is nearer (or further past) the bound that can bind
+    bad = np.empty((len(groups) + epigraph, m))
+    for i, g in enumerate(groups):
+        lb, ub = ROW_BOUNDS[g]
+        if math.isfinite(lb) == math.isfinite(ub):
+            return None  # a two-sided or unbounded per-angle row: not written for it
+        bad[i] = coarse[g] if math.isfinite(ub) else -coarse[g]
+    if epigraph:
+        bad[-1] = np.abs(h)
+    if not np.all(np.isfinite(bad)):
+        return None
+    peaks = (bad >= np.roll(bad, 1, axis=1)) & (bad >= np.roll(bad, -1, axis=1))
+    cells = _cells_around(peaks[:len(groups)].any(axis=0))
+    if 4 * cells.size > m:
+        return None
+    fine_idx = (cells[:, None] * k + np.arange(1, k)).ravel()  # the cells' inner fine angles
+    with np.errstate(invalid="ignore", divide="ignore"):
+        refined = per_angle_rows(r, p, fine_idx * step, "compact", config.singularity_measure)
+    rows = {g: np.atleast_1d(np.asarray(v, dtype=float))
+            for g, v in design_rows(r, p, config.fixes_ground).items()}
+    for g in groups:
+        v = np.asarray(refined[g], dtype=float)
+        if not np.all(np.isfinite(v)):
+            return None
+        rows[g] = np.concatenate((coarse[g], v))
+    if epigraph:
+        ocells = _cells_around(peaks[-1])
+        obj_idx = (ocells[:, None] * k + np.arange(k + 1)).ravel() % n  # with the cells' ends
+        with np.errstate(invalid="ignore", divide="ignore"):
+            fun = float(objective_value(r, p, objective, obj_idx * step))
+        if not math.isfinite(fun):
+            return None
+    else:
+        fun = float(objective_value(r, p, objective))
+    return rows, fun
