@@ -16,12 +16,21 @@ from formulation.problem import ROW_BOUNDS, row_names
 
 def active_names(constraints: dict, tolerance: float) -> tuple:
     """Names of the rows within ``tolerance`` of a bound; ``constraints`` maps a group to
-    its row values (normalised: 0 is the limit)."""
+    its row values (normalised: 0 is the limit). Group by group, rows in order; NaN rows
+    are never active."""
     out = []
     for group, values in constraints.items():
         lo, hi = ROW_BOUNDS[group]
-        out += [name for name, v in zip(row_names(group, len(values)), values)
-                if min(abs(v - lo), abs(v - hi)) <= tolerance]
+        v = np.asarray(values, dtype=float).ravel()
+        with np.errstate(invalid="ignore"):  # inf - inf at an infinite bound: NaN, not active
+            near = (np.abs(v - lo) <= tolerance) | (np.abs(v - hi) <= tolerance)
+        hits = np.flatnonzero(near)
+        if hits.size == 0:
+            continue
+        if v.size == 1:
+            out += row_names(group, 1)
+        else:  # row_names' "group[k]", only for the active rows
+            out += [f"{group}[{k}]" for k in hits.tolist()]
     return tuple(out)
 
 
