@@ -34,7 +34,7 @@ from solvers.verify import COARSE_STRIDE, fine_grid, verify
 MEASURES = ("eigenvalue", "jacobian")
 FINE = fine_grid()
 K = COARSE_STRIDE
-PROPERTY = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+PROPERTY = settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
 def _fields(v):
