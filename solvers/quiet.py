@@ -1,13 +1,15 @@
-"""Silence C code that writes to the process's stdout (qpOASES prints its banner and
-"Premature homotopy termination" notices there even at ``printLevel: none``), so ``--json``
-output and study logs stay clean. The file descriptor itself is redirected, and C's stdio
-buffer flushed before it is restored, so nothing printed inside leaks out later."""
+"""Silence what a solver writes to stdout (qpOASES prints its banner and "Premature
+homotopy termination" notices to the C stdout even at ``printLevel: none``; CasADi prints a
+failed QP's inputs through Python's ``sys.stdout``), so ``--json`` output and study logs
+stay clean. Both are redirected: the file descriptor itself, with C's stdio buffer flushed
+before it is restored, and ``sys.stdout``."""
 from __future__ import annotations
 
 import ctypes
+import io
 import os
 import sys
-from contextlib import contextmanager
+from contextlib import contextmanager, redirect_stdout
 
 try:
     _libc = ctypes.CDLL(None)
@@ -33,7 +35,8 @@ def c_stdout_silenced():
     devnull = os.open(os.devnull, os.O_WRONLY)
     try:
         os.dup2(devnull, fd)
-        yield
+        with redirect_stdout(io.StringIO()):
+            yield
     finally:
         _flush_c()
         os.dup2(saved, fd)

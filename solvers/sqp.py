@@ -9,8 +9,9 @@ A full SQP step is not kept inside the region where the linkage assembles (an ar
 argument can leave [-1, 1] from a start near the Grashof limit, and the QP or a line search
 then meets NaN), so the fast path can fail. When it does (not converged, NaN, or a design
 the fine-grid check rejects), IPOPT solves the same NLP from where the SQP stopped (if that
-point is finite, else from the start), and the result says so: ``extra["fast_path"]`` is
-"sqp" or "ipopt fallback", with the SQP's status and iterations.
+point is finite) and, should that fail too, from the start, so the fast path is never less
+reliable than IPOPT alone; the result says so: ``extra["fast_path"]`` is "sqp" or "ipopt
+fallback", with the SQP's status and iterations and ``fallback_from``.
 """
 from __future__ import annotations
 
@@ -75,19 +76,24 @@ class SqpDesignSolver(IpoptDesignSolver):
                               warm_started=lam is not None, extra=fast)
         if result.success:
             return result
-        # the fall-back: IPOPT from the SQP's last point when it is usable, else the start
+        # the fall-back: IPOPT from the SQP's last point when it is usable, then (if that
+        # fails too) from the start itself, so the fast path is never less reliable than IPOPT
         x_last = np.array(run["sol"]["x"]).ravel() if run["sol"] is not None else None
-        ipopt_args = dict(args)
-        restart = "start"
+        tries = []
         if x_last is not None and np.all(np.isfinite(x_last)):
             lbx, ubx = np.array(args["lbx"]), np.array(args["ubx"])
-            ipopt_args["x0"] = np.clip(x_last, lbx, ubx).tolist()
-            restart = "sqp's last point"
-        fallback = self._run(self._solver, ipopt_args)
-        fast.update(fast_path="ipopt fallback", fallback_from=restart,
-                    sqp_message=result.message.split(";")[0])
-        return self._result(fallback, x0_mm, config, design, seed, t_call, extra=fast,
-                            nit_before=fast["sqp_iterations"],
-                            message_suffix=f"; the SQP stopped ({fast['sqp_status']} after "
-                                           f"{fast['sqp_iterations']} iterations), IPOPT solved from the {restart}")
-
+            tries.append(("the SQP's last point", {**args, "x0": np.clip(x_last, lbx, ubx).tolist()}))
+        tries.append(("start", args))
+        fast.update(fast_path="ipopt fallback", sqp_message=result.message.split(";")[0])
+        nit = fast["sqp_iterations"]
+        for where, ipopt_args in tries:
+            fallback = self._run(self._solver, ipopt_args)
+            fast["fallback_from"] = where
+            result = self._result(fallback, x0_mm, config, design, seed, t_call, extra=dict(fast),
+                                  nit_before=nit,
+                                  message_suffix=f"; the SQP stopped ({fast['sqp_status']} after "
+                                                 f"{fast['sqp_iterations']} iterations), IPOPT solved from {where}")
+            if result.success:
+                break
+            nit = result.nit
+        return result

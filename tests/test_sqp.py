@@ -50,7 +50,7 @@ def test_a_failing_fast_path_falls_back_to_ipopt_and_says_so():
     ref = IpoptDesignSolver(config).solve(x0)
     assert r.success and r.solver == "sqp"
     assert r.extra["fast_path"] == "ipopt fallback" and r.extra["sqp_iterations"] == 1
-    assert "IPOPT solved from" in r.message and r.extra["sqp_status"] != "Solve_Succeeded"
+    assert "IPOPT solved from" in r.message and r.extra["fallback_from"] and r.extra["sqp_status"] != "Solve_Succeeded"
     assert r.fun == pytest.approx(ref.fun, rel=1e-7)
     fast = SqpDesignSolver(config).solve(x0)
     assert fast.extra["fast_path"] == "sqp"
