@@ -369,12 +369,14 @@ def test_refine_evaluates_a_small_part_of_the_fine_grid():
 # --- active_names: vectorised == the loop it replaced ---------------------------------------------
 
 def active_names_loop(constraints: dict, tolerance: float) -> tuple:
-    """The row-by-row reference (solvers.result before it was vectorised)."""
+    """The row-by-row reference (solvers.result before it was vectorised); an infinite row
+    against an infinite bound (inf - inf) is NaN there, never active, and not a warning."""
     out = []
-    for group, values in constraints.items():
-        lo, hi = ROW_BOUNDS[group]
-        out += [name for name, v in zip(row_names(group, len(values)), values)
-                if min(abs(v - lo), abs(v - hi)) <= tolerance]
+    with np.errstate(invalid="ignore"):
+        for group, values in constraints.items():
+            lo, hi = ROW_BOUNDS[group]
+            out += [name for name, v in zip(row_names(group, len(values)), values)
+                    if min(abs(v - lo), abs(v - hi)) <= tolerance]
     return tuple(out)
 
 
