@@ -28,7 +28,7 @@ from formulation.problem import (EPIGRAPH_OBJECTIVES, LENGTH_SCALE_M, ROW_BOUNDS
 from .compiled import Evaluation, compile_pieces
 from .ipopt import (ACTIVE_TOLERANCE, DEFAULT_IPOPT_OPTIONS, WARM_START_OPTIONS, IpoptDesignSolver,
                     bounds_and_start, check_start, epigraph_start, unverified_summary)
-from .oracle import GridOracle, pieces
+from .oracle import GridOracle, over_angles, pieces
 from .quiet import c_stdout_silenced
 from .result import DesignResult, active_names
 from .sqp import SQP_OPTIONS
@@ -89,7 +89,7 @@ class ExchangeDesignSolver:
                                       {**SQP_OPTIONS, **oracle.options("sqpmethod")})
         # every per-angle row (epigraph included) on the whole grid, in one call
         self._grid = crank_grid(c.points)
-        self._grid_fn = functions["angle"].map(c.points, "serial")
+        self._grid_fn = over_angles(functions["angle"], c.points)
 
     def _grid_rows(self, x, p) -> dict:
         """Every per-angle row on the full grid at the NLP point ``x``: {group: array}."""
@@ -97,16 +97,19 @@ class ExchangeDesignSolver:
         return dict(zip(self.groups, rows))
 
     def _round(self, args, lam):
-        """One reduced solve: (sol or None, stats, used IPOPT after a failed SQP)."""
+        """One reduced solve: (sol or None, stats, used IPOPT after a failed SQP, seconds
+        inside nlpsol)."""
+        wall = 0.0
         if self._sqp is not None:
             with c_stdout_silenced():
                 run = IpoptDesignSolver._run(self._sqp, {**args, **(lam or {})})
+            wall += run["wall"]
             x = np.array(run["sol"]["x"]).ravel() if run["sol"] is not None else None
             if run["stats"].get("success", False) and np.all(np.isfinite(x)):
-                return run["sol"], run["stats"], False
+                return run["sol"], run["stats"], False, wall
         solver = self._cold if lam is None else self._warm
         run = IpoptDesignSolver._run(solver, {**args, **(lam or {})})
-        return run["sol"], run["stats"], self._sqp is not None
+        return run["sol"], run["stats"], self._sqp is not None, wall + run["wall"]
 
     def solve(self, x0_mm, config: ProblemConfig | None = None, design: Design | None = None,
               seed: int | None = None, warm_start: DesignResult | None = None) -> DesignResult:
@@ -130,6 +133,7 @@ class ExchangeDesignSolver:
                 chosen.append(j)
         chosen = chosen[: self.slots]
         nit = nfev = fallbacks = 0
+        nlpsol_time = 0.0
         lam = None
         status, converged, rounds = "not_run", False, 0
         while rounds < self.max_rounds:
@@ -140,8 +144,9 @@ class ExchangeDesignSolver:
             mask[: len(chosen)] = 1.0
             args = dict(x0=x, p=np.concatenate([p, angles, mask]), lbx=lbx, ubx=ubx,
                         lbg=self._lbg, ubg=self._ubg)
-            sol, st, fell_back = self._round(args, lam)
+            sol, st, fell_back, seconds = self._round(args, lam)
             fallbacks += fell_back
+            nlpsol_time += seconds
             if sol is None:
                 status, converged = f"evaluation_error: {st.get('return_status', 'CasADi raised')}", False
                 break
@@ -167,7 +172,7 @@ class ExchangeDesignSolver:
             chosen += new
         lengths_mm = tuple(float(v) * LENGTH_SCALE_M * 1000 for v in x[:4])
         info = {"rounds": rounds, "slots_used": len(chosen), "inner": self.inner,
-                "inner_fallbacks": fallbacks, **self.evaluation.as_extra()}
+                "inner_fallbacks": fallbacks, "nlpsol_time_s": nlpsol_time, **self.evaluation.as_extra()}
         if not converged:
             message = status
             if all(math.isfinite(v) for v in lengths_mm):

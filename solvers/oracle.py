@@ -89,6 +89,12 @@ def pieces(config: ProblemConfig) -> dict:
             "nx": x.numel(), "np": p.numel(), "m": m}
 
 
+def over_angles(fn: ca.Function, n: int) -> ca.Function:
+    """``fn(x, p, theta2, ...)`` mapped over n angles with x and p shared, not repeated
+    (a map that copies them n times costs twice the evaluation at N = 360)."""
+    return fn.map(f"{fn.name()}_over_{n}", "serial", n, [0, 1], [])
+
+
 def row_layout(design_groups, angle_groups, n: int) -> RowLayout:
     names, groups, lb, ub, slices, offset = [], [], [], [], {}, 0
     for group, count in list(design_groups) + [(g, n) for g in angle_groups]:
@@ -137,8 +143,8 @@ class GridOracle:
         else:
             p_nlp = ca.MX.sym("p", self.np + 2 * n)  # (p, slot angles, slot mask)
             p, grid, mask = p_nlp[:self.np], p_nlp[self.np:self.np + n].T, p_nlp[self.np + n:].T
-        rows = fn["angle"].map(n, "serial")(x, p, grid)  # m x n: column k is angle k
-        blocks = fn["angle_jac"].map(n, "serial")(x, p, grid)  # (m nx) x n, vec(J_k) per column
+        rows = over_angles(fn["angle"], n)(x, p, grid)  # m x n: column k is angle k
+        blocks = over_angles(fn["angle_jac"], n)(x, p, grid)  # (m nx) x n, vec(J_k) per column
         if mask is not None:
             ones = ca.DM.ones(m, 1)
             rows = rows * ca.repmat(mask, m, 1) + ca.mtimes(self._idle, 1 - mask)
