@@ -11,7 +11,9 @@ the one before it (so each pair of neighbouring rows is a before-and-after):
 1. ``ipopt, autodiff``: IPOPT with CasADi's AD of the whole N-angle SX graph (the earlier build);
 2. ``ipopt, structured``: derivatives from the small per-angle Functions, interpreted;
 3. ``ipopt, structured+compiled``: the same Functions compiled to C (solvers.compiled);
-4. ``sqp, interpreted`` / 5. ``sqp``: sqpmethod + qpOASES on the same NLP, IPOPT as fall-back;
+4. ``sqp, cold``: sqpmethod + qpOASES on the same NLP from the start, IPOPT as fall-back;
+5. ``sqp``: the same, started from the constraint-exchange optimum (solvers.sqp's presolve);
+   ``sqp, interpreted``: the same without a C compiler (the fall-back of solvers.compiled);
 6. ``ipopt-exchange`` / 7. ``sqp-exchange``: constraint exchange with either inner solver;
 8. ``de``: scipy's differential evolution on the same problem (solvers.de.solve_de, its
    settings untouched), one run per seed.
@@ -48,8 +50,9 @@ PATHS = {
     "ipopt, autodiff": lambda c: IpoptDesignSolver(c, derivatives="autodiff"),
     "ipopt, structured": lambda c: IpoptDesignSolver(c, compile=False),
     "ipopt, structured+compiled": lambda c: IpoptDesignSolver(c),
-    "sqp, interpreted": lambda c: SqpDesignSolver(c, compile=False),
+    "sqp, cold": lambda c: SqpDesignSolver(c, presolve=False),
     "sqp": lambda c: SqpDesignSolver(c),
+    "sqp, interpreted": lambda c: SqpDesignSolver(c, compile=False),
     "ipopt-exchange": lambda c: ExchangeDesignSolver(c, inner="ipopt"),
     "sqp-exchange": lambda c: ExchangeDesignSolver(c, inner="sqp"),
 }
@@ -143,7 +146,7 @@ def paths_section(objectives, points, n_starts, de_seeds, machine, command) -> t
 
 
 def growth_section(points_list, n_starts, machine, command, objective="transmission") -> str:
-    names = ("ipopt, autodiff", "ipopt, structured+compiled", "sqp", "sqp-exchange")
+    names = ("ipopt, autodiff", "ipopt, structured+compiled", "sqp, cold", "sqp", "sqp-exchange")
     lines = [GROWTH_HEADING, "", f"`{command}`", "", _machine_line(machine), "",
              f"Objective {objective}; {n_starts} starts per N; median solve() ms (build s).", "",
              "| path | " + " | ".join(f"N = {n}" for n in points_list) + " | exponent |",
@@ -169,7 +172,8 @@ def reliability_section(objectives, points, n_starts, machine, command) -> str:
     for objective in objectives:
         config = ProblemConfig(objective=objective, points=points)
         starts = crank_rocker_starts(n_starts, config, seed=1)
-        rows = [time_path(name, config, starts) for name in ("ipopt, structured+compiled", "sqp", "sqp-exchange")]
+        rows = [time_path(name, config, starts) for name in ("ipopt, structured+compiled", "sqp, cold", "sqp",
+                                                               "sqp-exchange")]
         best = min(r["best"] for r in rows)
         for row in rows:
             at = sum(r.success and abs(r.fun - best) <= 1e-7 * abs(best) for r in row["results"])

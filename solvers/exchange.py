@@ -111,6 +111,74 @@ class ExchangeDesignSolver:
         run = IpoptDesignSolver._run(solver, {**args, **(lam or {})})
         return run["sol"], run["stats"], self._sqp is not None, wall + run["wall"]
 
+    def rounds(self, x, lbx, ubx, p, config: ProblemConfig) -> dict:
+        """The exchange loop from the NLP point ``x`` (scaled, with t) for the parameter
+        vector ``p``: {status, converged, x, lam (the last round's multipliers), chosen (grid
+        indices of the used slots, in slot order), full (the last full-grid rows), rounds,
+        settled, exhausted, nit, nfev, fallbacks, nlpsol_time}."""
+        grid = self._grid
+        chosen: list[int] = [0, config.points // 2]  # theta2 = 0 and 180 deg: gamma's extremes
+        for g, v in self._grid_rows(x, p).items():  # the tightest angle of each group at the start
+            j = _tightest(g, v)
+            if j not in chosen:
+                chosen.append(j)
+        chosen = chosen[: self.slots]
+        state = {"status": "not_run", "converged": False, "x": x, "lam": None, "chosen": chosen,
+                 "full": None, "rounds": 0, "settled": False, "exhausted": False, "nit": 0, "nfev": 0,
+                 "fallbacks": 0, "nlpsol_time": 0.0}
+        while state["rounds"] < self.max_rounds:
+            state["rounds"] += 1
+            angles = np.zeros(self.slots)
+            mask = np.zeros(self.slots)
+            angles[: len(chosen)] = grid[chosen]
+            mask[: len(chosen)] = 1.0
+            args = dict(x0=state["x"], p=np.concatenate([p, angles, mask]), lbx=lbx, ubx=ubx,
+                        lbg=self._lbg, ubg=self._ubg)
+            sol, st, fell_back, seconds = self._round(args, state["lam"])
+            state["fallbacks"] += fell_back
+            state["nlpsol_time"] += seconds
+            if sol is None:
+                state.update(status=f"evaluation_error: {st.get('return_status', 'CasADi raised')}", converged=False)
+                break
+            state["nit"] += int(st.get("iter_count", 0))
+            state["nfev"] += int(st.get("n_call_nlp_f", 0))
+            state.update(status=st.get("return_status", "unknown"), converged=bool(st.get("success", False)))
+            if not state["converged"]:
+                break
+            state["x"] = np.array(sol["x"]).ravel().tolist()
+            state["lam"] = {"lam_g0": np.array(sol["lam_g"]).ravel(), "lam_x0": np.array(sol["lam_x"]).ravel()}
+            state["full"] = full = self._grid_rows(state["x"], p)
+            new = []
+            for g, v in full.items():
+                bad = violation(g, v)
+                if np.nanmax(bad) > EXCHANGE_TOLERANCE or np.any(np.isnan(v)):
+                    j = int(np.nanargmax(np.where(np.isnan(v), np.inf, bad)))
+                    if j not in chosen and j not in new:
+                        new.append(j)
+            if not new:
+                state["settled"] = True
+                break
+            if len(chosen) + len(new) > self.slots:
+                state["exhausted"] = True
+                break
+            chosen += new
+        return state
+
+    def grid_multipliers(self, state: dict, layout) -> np.ndarray | None:
+        """The last round's row multipliers placed on the full grid's rows (``layout`` of
+        :class:`solvers.oracle.GridOracle`): each used slot's onto its angle, zero elsewhere."""
+        if state["lam"] is None:
+            return None
+        lam = state["lam"]["lam_g0"]
+        out = np.zeros(len(layout.lbg))
+        nd = len(self._lbg) - len(self.groups) * self.slots
+        out[:nd] = lam[:nd]
+        chosen = np.asarray(state["chosen"], dtype=int)
+        for i, group in enumerate(self.groups):
+            block = lam[nd + i * self.slots: nd + (i + 1) * self.slots]
+            out[layout.slices[group].start + chosen] = block[: len(chosen)]
+        return out
+
     def solve(self, x0_mm, config: ProblemConfig | None = None, design: Design | None = None,
               seed: int | None = None, warm_start: DesignResult | None = None) -> DesignResult:
         t0 = time.perf_counter()
@@ -126,50 +194,12 @@ class ExchangeDesignSolver:
         grid = self._grid
         t_epi = epigraph_start(x0_mm / 1000.0, p, config) if self.uses_epigraph else None
         x, lbx, ubx = bounds_and_start(config, x0_mm, t_epi)
-        chosen: list[int] = [0, config.points // 2]  # theta2 = 0 and 180 deg: gamma's extremes
-        for g, v in self._grid_rows(x, p).items():  # the tightest angle of each group at the start
-            j = _tightest(g, v)
-            if j not in chosen:
-                chosen.append(j)
-        chosen = chosen[: self.slots]
-        nit = nfev = fallbacks = 0
-        nlpsol_time = 0.0
-        lam = None
-        status, converged, rounds = "not_run", False, 0
-        while rounds < self.max_rounds:
-            rounds += 1
-            angles = np.zeros(self.slots)
-            mask = np.zeros(self.slots)
-            angles[: len(chosen)] = grid[chosen]
-            mask[: len(chosen)] = 1.0
-            args = dict(x0=x, p=np.concatenate([p, angles, mask]), lbx=lbx, ubx=ubx,
-                        lbg=self._lbg, ubg=self._ubg)
-            sol, st, fell_back, seconds = self._round(args, lam)
-            fallbacks += fell_back
-            nlpsol_time += seconds
-            if sol is None:
-                status, converged = f"evaluation_error: {st.get('return_status', 'CasADi raised')}", False
-                break
-            nit += int(st.get("iter_count", 0))
-            nfev += int(st.get("n_call_nlp_f", 0))
-            status, converged = st.get("return_status", "unknown"), bool(st.get("success", False))
-            if not converged:
-                break
-            x = np.array(sol["x"]).ravel().tolist()
-            lam = {"lam_g0": np.array(sol["lam_g"]).ravel(), "lam_x0": np.array(sol["lam_x"]).ravel()}
-            full = self._grid_rows(x, p)
-            new = []
-            for g, v in full.items():
-                bad = violation(g, v)
-                if np.nanmax(bad) > EXCHANGE_TOLERANCE or np.any(np.isnan(v)):
-                    j = int(np.nanargmax(np.where(np.isnan(v), np.inf, bad)))
-                    if j not in chosen and j not in new:
-                        new.append(j)
-            if not new:
-                break
-            if len(chosen) + len(new) > self.slots:
-                return self._fallback(x0_mm, config, design, seed, t0, nit, nfev, rounds)
-            chosen += new
+        state = self.rounds(x, lbx, ubx, p, config)
+        if state["exhausted"]:
+            return self._fallback(x0_mm, config, design, seed, t0, state["nit"], state["nfev"], state["rounds"])
+        x, chosen, full, rounds = state["x"], state["chosen"], state["full"], state["rounds"]
+        status, converged, nit, nfev = state["status"], state["converged"], state["nit"], state["nfev"]
+        fallbacks, nlpsol_time = state["fallbacks"], state["nlpsol_time"]
         lengths_mm = tuple(float(v) * LENGTH_SCALE_M * 1000 for v in x[:4])
         info = {"rounds": rounds, "slots_used": len(chosen), "inner": self.inner,
                 "inner_fallbacks": fallbacks, "nlpsol_time_s": nlpsol_time, **self.evaluation.as_extra()}
@@ -181,7 +211,7 @@ class ExchangeDesignSolver:
                                 fun=math.nan, success=False, converged=False, status=status,
                                 message=message, nit=nit, nfev=nfev, wall_time_s=time.perf_counter() - t0,
                                 x0=tuple(map(float, x0_mm)), seed=seed, extra=info)
-        exchanged = rounds < self.max_rounds or not new
+        exchanged = state["settled"]
         check = verify(lengths_mm, config, design)
         # the last round's full-grid rows are those of the answer
         r = np.array(x[:4]) * LENGTH_SCALE_M

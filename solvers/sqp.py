@@ -2,8 +2,16 @@
 
 The same NLP as :class:`solvers.ipopt.IpoptDesignSolver` (every crank angle's rows, the
 same structured and compiled derivatives) solved by CasADi's ``sqpmethod`` with the dense
-active-set QP solver qpOASES: 4-5 variables and a few thousand rows make each QP cheap,
-and a handful of full Newton steps from a crank-rocker start reach the optimum.
+active-set QP solver qpOASES: 4-5 variables and a few thousand rows.
+
+Most of an SQP's time goes into its first QPs, far from the optimum, where the active set
+changes row by row over thousands of rows (torque at N = 360: 17 of 23 ms). So the SQP is
+started where those changes are already made: the constraint-exchange loop of
+:mod:`solvers.exchange` solves the problem on a few crank angles (cheap QPs), and its
+optimum and multipliers (each slot's on its angle's rows, zero elsewhere) start the
+full-grid SQP, which then checks the KKT conditions on every row and takes the steps that
+are still needed, typically none or one (``extra["presolve"]``; ``presolve=False`` starts
+the full-grid SQP from the start itself). A warm start with multipliers skips the presolve.
 
 A full SQP step is not kept inside the region where the linkage assembles (an arccos
 argument can leave [-1, 1] from a start near the Grashof limit, and the QP or a line search
@@ -51,8 +59,11 @@ class SqpDesignSolver(IpoptDesignSolver):
     solver_name = "sqp"
 
     def __init__(self, config: ProblemConfig | None = None, ipopt_options: dict | None = None,
-                 sqp_options: dict | None = None, compile: bool = True):
+                 sqp_options: dict | None = None, compile: bool = True, presolve: bool = True):
+        """``presolve``: start the full-grid SQP from the constraint-exchange optimum and
+        its multipliers (module docstring); False: from the start itself."""
         self.sqp_options = {**SQP_OPTIONS, **(sqp_options or {})}
+        self.presolve = bool(presolve)
         super().__init__(config, ipopt_options, derivatives="structured", compile=compile)
 
     def _build(self):
@@ -60,6 +71,12 @@ class SqpDesignSolver(IpoptDesignSolver):
         with c_stdout_silenced():
             self._sqp = ca.nlpsol("ankle_design_sqp", "sqpmethod", self._solver_nlp,
                                   {**self.sqp_options, **self.oracle.options("sqpmethod")})
+        self._presolve = None
+        if self.presolve:
+            from .exchange import ExchangeDesignSolver  # exchange imports this module
+
+            self._presolve = ExchangeDesignSolver(self.config, inner="sqp", compile=self.compile,
+                                                  ipopt_options=self.options)
 
     def solve(self, x0_mm, config: ProblemConfig | None = None, design: Design | None = None,
               seed: int | None = None, warm_start: DesignResult | None = None) -> DesignResult:
@@ -67,11 +84,24 @@ class SqpDesignSolver(IpoptDesignSolver):
         config = config or self.config
         design = design or Design()
         x0_mm, p, args, lam = self._start(x0_mm, config, design, warm_start)
+        start_x0 = args["x0"]
+        presolved = None
+        if lam is None and self._presolve is not None:
+            state = self._presolve.rounds(args["x0"], args["lbx"], args["ubx"], p, config)
+            presolved = {"rounds": state["rounds"], "slots_used": len(state["chosen"]),
+                         "used": bool(state["converged"] and state["settled"]),
+                         "nlpsol_time_s": state["nlpsol_time"]}
+            if presolved["used"]:
+                lam = {"lam_g0": self._presolve.grid_multipliers(state, self.rows),
+                       "lam_x0": state["lam"]["lam_x0"]}
+                args = {**args, "x0": state["x"]}
         sqp_args = {**args, **(lam or {})}
         with c_stdout_silenced():
             run = self._run(self._sqp, sqp_args)
+        if presolved:  # nlpsol_time_s: every nlpsol call of this solve, the presolve's included
+            run["wall"] += presolved["nlpsol_time_s"]
         fast = {"fast_path": "sqp", "sqp_status": run["stats"].get("return_status", "evaluation_error"),
-                "sqp_iterations": int(run["stats"].get("iter_count", 0))}
+                "sqp_iterations": int(run["stats"].get("iter_count", 0)), "presolve": presolved}
         result = self._result(run, x0_mm, config, design, seed, t_call,
                               warm_started=lam is not None, extra=fast)
         if result.success:
@@ -83,7 +113,7 @@ class SqpDesignSolver(IpoptDesignSolver):
         if x_last is not None and np.all(np.isfinite(x_last)):
             lbx, ubx = np.array(args["lbx"]), np.array(args["ubx"])
             tries.append(("the SQP's last point", {**args, "x0": np.clip(x_last, lbx, ubx).tolist()}))
-        tries.append(("start", args))
+        tries.append(("start", {**args, "x0": start_x0}))
         fast.update(fast_path="ipopt fallback", sqp_message=result.message.split(";")[0])
         nit = fast["sqp_iterations"]
         for where, ipopt_args in tries:

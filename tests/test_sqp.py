@@ -33,18 +33,23 @@ def _same_optimum(a, b, objective):
 
 def test_sqp_reaches_ipopts_verified_optimum(pair):
     config, sqp, ipopt = pair
+    cold = SqpDesignSolver(config, presolve=False)
     for x0 in crank_rocker_starts(6, config, seed=11):
-        a, b = sqp.solve(x0), ipopt.solve(x0)
-        assert a.success and b.success, (a.message, b.message)
+        a, b, c = sqp.solve(x0), ipopt.solve(x0), cold.solve(x0)
+        assert a.success and b.success and c.success, (a.message, b.message, c.message)
         assert a.solver == "sqp" and a.max_violation <= a.verify_tolerance
+        assert a.extra["presolve"]["used"] and c.extra["presolve"] is None
         _same_optimum(a, b, config.objective)
+        _same_optimum(a, c, config.objective)
+        # the full-grid SQP's multipliers cover every row (what the sensitivities need)
+        assert len(a.extra["lam_g"]) == len(sqp.rows.lbg)
 
 
 def test_a_failing_fast_path_falls_back_to_ipopt_and_says_so():
     """Plant the failure: one SQP iteration cannot converge. The result is IPOPT's
     verified optimum, marked as a fall-back, never a silent SQP success."""
     config = ProblemConfig(objective="transmission", points=POINTS)
-    crippled = SqpDesignSolver(config, sqp_options={"max_iter": 1})
+    crippled = SqpDesignSolver(config, sqp_options={"max_iter": 1}, presolve=False)
     x0 = crank_rocker_starts(1, config, seed=2)[0]
     r = crippled.solve(x0)
     ref = IpoptDesignSolver(config).solve(x0)
@@ -52,7 +57,7 @@ def test_a_failing_fast_path_falls_back_to_ipopt_and_says_so():
     assert r.extra["fast_path"] == "ipopt fallback" and r.extra["sqp_iterations"] == 1
     assert "IPOPT solved from" in r.message and r.extra["fallback_from"] and r.extra["sqp_status"] != "Solve_Succeeded"
     assert r.fun == pytest.approx(ref.fun, rel=1e-7)
-    fast = SqpDesignSolver(config).solve(x0)
+    fast = SqpDesignSolver(config, presolve=False).solve(x0)
     assert fast.extra["fast_path"] == "sqp"
 
 
