@@ -24,11 +24,11 @@ import numpy as np
 from formulation.cycle import crank_grid
 from formulation.design import Design
 from formulation.problem import (EPIGRAPH_OBJECTIVES, LENGTH_SCALE_M, ROW_BOUNDS, ProblemConfig,
-                                 design_rows, parameter_vector, violation)
+                                 design_rows, parameter_vector)
 from .compiled import Evaluation, compile_pieces
 from .ipopt import (ACTIVE_TOLERANCE, DEFAULT_IPOPT_OPTIONS, WARM_START_OPTIONS, IpoptDesignSolver,
-                    bounds_and_start, check_start, epigraph_start, unverified_summary)
-from .oracle import GridOracle, over_angles, pieces
+                    bounds_and_start, check_start, unverified_summary)
+from .oracle import GridOracle, GridRows, pieces
 from .quiet import c_stdout_silenced
 from .result import DesignResult, active_names
 from .sqp import SQP_OPTIONS
@@ -89,12 +89,30 @@ class ExchangeDesignSolver:
                                       {**SQP_OPTIONS, **oracle.options("sqpmethod")})
         # every per-angle row (epigraph included) on the whole grid, in one call
         self._grid = crank_grid(c.points)
-        self._grid_fn = over_angles(functions["angle"], c.points)
+        self._grid_rows = GridRows(functions, self.groups, c.points)
+        self._row_lb = np.array([[ROW_BOUNDS[g][0]] for g in self.groups])
+        self._row_ub = np.array([[ROW_BOUNDS[g][1]] for g in self.groups])
 
-    def _grid_rows(self, x, p) -> dict:
-        """Every per-angle row on the full grid at the NLP point ``x``: {group: array}."""
-        rows = np.array(self._grid_fn(x, p, self._grid[None, :]))
-        return dict(zip(self.groups, rows))
+    def _grid_array(self, x, p) -> np.ndarray:
+        return self._grid_rows.array(x, p)
+
+    def _worst_angles(self, rows: np.ndarray) -> list[int]:
+        """For each group with a row violated by more than EXCHANGE_TOLERANCE (or NaN), the
+        angle of its worst row."""
+        lb, ub = self._row_lb, self._row_ub
+        with np.errstate(invalid="ignore"):  # an infinite bound never binds (inf - inf not asked)
+            below = np.where(np.isfinite(lb), np.where(np.isfinite(lb), lb, 0.0) - rows, 0.0)
+            above = np.where(np.isfinite(ub), rows - np.where(np.isfinite(ub), ub, 0.0), 0.0)
+        bad = np.where(np.isnan(rows), np.inf, np.maximum(np.maximum(below, above), 0.0))
+        worst = bad.max(axis=1)
+        return [int(j) for j in bad.argmax(axis=1)[worst > EXCHANGE_TOLERANCE]]
+
+    def _tightest_angles(self, rows: np.ndarray) -> list[int]:
+        """For each group, the angle of the row closest to (or furthest past) its bound."""
+        finite_lb = np.isfinite(self._row_lb)
+        slack = np.where(finite_lb, rows - np.where(finite_lb, self._row_lb, 0.0),
+                         np.where(np.isfinite(self._row_ub), self._row_ub, 0.0) - rows)
+        return [int(j) for j in np.argmin(np.where(np.isfinite(slack), slack, -np.inf), axis=1)]
 
     def _round(self, args, lam):
         """One reduced solve: (sol or None, stats, used IPOPT after a failed SQP, seconds
@@ -111,15 +129,16 @@ class ExchangeDesignSolver:
         run = IpoptDesignSolver._run(solver, {**args, **(lam or {})})
         return run["sol"], run["stats"], self._sqp is not None, wall + run["wall"]
 
-    def rounds(self, x, lbx, ubx, p, config: ProblemConfig) -> dict:
-        """The exchange loop from the NLP point ``x`` (scaled, with t) for the parameter
-        vector ``p``: {status, converged, x, lam (the last round's multipliers), chosen (grid
-        indices of the used slots, in slot order), full (the last full-grid rows), rounds,
-        settled, exhausted, nit, nfev, fallbacks, nlpsol_time}."""
+    def rounds(self, x, lbx, ubx, p, config: ProblemConfig, rows=None) -> dict:
+        """The exchange loop from the NLP point ``x`` (scaled, with t; ``rows`` its grid rows
+        if known) for the parameter vector ``p``: {status, converged, x, lam (the last round's
+        multipliers), chosen (grid indices of the used slots, in slot order), full (the last
+        full-grid rows, {group: array}), rounds, settled, exhausted, nit, nfev, fallbacks,
+        nlpsol_time}."""
         grid = self._grid
         chosen: list[int] = [0, config.points // 2]  # theta2 = 0 and 180 deg: gamma's extremes
-        for g, v in self._grid_rows(x, p).items():  # the tightest angle of each group at the start
-            j = _tightest(g, v)
+        rows = self._grid_array(x, p) if rows is None else rows
+        for j in self._tightest_angles(rows):  # the tightest angle of each group at the start
             if j not in chosen:
                 chosen.append(j)
         chosen = chosen[: self.slots]
@@ -147,14 +166,12 @@ class ExchangeDesignSolver:
                 break
             state["x"] = np.array(sol["x"]).ravel().tolist()
             state["lam"] = {"lam_g0": np.array(sol["lam_g"]).ravel(), "lam_x0": np.array(sol["lam_x"]).ravel()}
-            state["full"] = full = self._grid_rows(state["x"], p)
+            rows = self._grid_array(state["x"], p)
+            state["full"] = dict(zip(self.groups, rows))
             new = []
-            for g, v in full.items():
-                bad = violation(g, v)
-                if np.nanmax(bad) > EXCHANGE_TOLERANCE or np.any(np.isnan(v)):
-                    j = int(np.nanargmax(np.where(np.isnan(v), np.inf, bad)))
-                    if j not in chosen and j not in new:
-                        new.append(j)
+            for j in self._worst_angles(rows):
+                if j not in chosen and j not in new:
+                    new.append(j)
             if not new:
                 state["settled"] = True
                 break
@@ -192,9 +209,9 @@ class ExchangeDesignSolver:
         x0_mm = check_start(x0_mm)
         p = parameter_vector(config, design)
         grid = self._grid
-        t_epi = epigraph_start(x0_mm / 1000.0, p, config) if self.uses_epigraph else None
-        x, lbx, ubx = bounds_and_start(config, x0_mm, t_epi)
-        state = self.rounds(x, lbx, ubx, p, config)
+        x, lbx, ubx = bounds_and_start(config, x0_mm, 0.0 if self.uses_epigraph else None)
+        x, rows = self._grid_rows.with_epigraph_start(x, p)
+        state = self.rounds(x, lbx, ubx, p, config, rows)
         if state["exhausted"]:
             return self._fallback(x0_mm, config, design, seed, t0, state["nit"], state["nfev"], state["rounds"])
         x, chosen, full, rounds = state["x"], state["chosen"], state["full"], state["rounds"]
@@ -244,12 +261,4 @@ class ExchangeDesignSolver:
         return replace(res, solver=self.solver_name, nit=res.nit + nit, nfev=res.nfev + nfev,
                        wall_time_s=time.perf_counter() - t0, extra=extra,
                        message=res.message + "; exchange slots ran out, solved the full NLP")
-
-
-def _tightest(group, values) -> int:
-    """Index of the row closest to (or furthest past) its bound; rows are normalised so
-    that 0 is the limit, feasible above it for lower bounds and below it for upper ones."""
-    lo, _ = ROW_BOUNDS[group]
-    slack = values if math.isfinite(lo) else -values
-    return int(np.argmin(np.where(np.isfinite(slack), slack, -np.inf)))
 

@@ -26,7 +26,7 @@ from formulation.problem import (EPIGRAPH_OBJECTIVES, LENGTH_SCALE_M, ProblemCon
                                  epigraph_terms, model_at, parameter_vector, per_angle_rows,
                                  smooth_objective)
 from .compiled import Evaluation, compile_pieces
-from .oracle import GridOracle, pieces, row_layout, symbols  # noqa: F401 (symbols: re-exported)
+from .oracle import GridOracle, GridRows, pieces, row_layout, symbols  # noqa: F401 (symbols: re-exported)
 from .result import DesignResult, active_names
 from .verify import VERIFY_TOLERANCE, verify
 
@@ -168,6 +168,7 @@ class IpoptDesignSolver:
 
     def _build(self):
         c = self.config
+        self._grid_rows = None
         if self.derivatives == "autodiff":
             self._nlp, self.rows = autodiff_nlp(c)
             self.evaluation = Evaluation("interpreted", reason="derivatives='autodiff'")
@@ -177,6 +178,7 @@ class IpoptDesignSolver:
             functions, self.evaluation = (compile_pieces(built["functions"]) if self.compile
                                           else (built["functions"], Evaluation("interpreted", reason="compile=False")))
             self.oracle = GridOracle(c, functions, built)
+            self._grid_rows = GridRows(functions, built["angle_groups"], c.points)
             self._nlp, self.rows = self.oracle.nlp, self.oracle.layout
             self._solver_nlp, derivative_options = self.oracle.nlp_for_solver(), self.oracle.options("ipopt")
         self._derivative_options = derivative_options
@@ -222,8 +224,12 @@ class IpoptDesignSolver:
         if warm_start is not None:
             x0_mm = warm_start.x
         x0_mm = check_start(x0_mm)
-        t0_epi = epigraph_start(x0_mm / 1000.0, p, config) if self.uses_epigraph else None
-        x0, lbx, ubx = bounds_and_start(config, x0_mm, t0_epi)
+        if self._grid_rows is None:  # the reference build: the numpy model
+            t0_epi = epigraph_start(x0_mm / 1000.0, p, config) if self.uses_epigraph else None
+            x0, lbx, ubx = bounds_and_start(config, x0_mm, t0_epi)
+        else:
+            x0, lbx, ubx = bounds_and_start(config, x0_mm, 0.0 if self.uses_epigraph else None)
+            x0 = self._grid_rows.with_epigraph_start(x0, p)[0]
         args = dict(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=self.rows.lbg, ubg=self.rows.ubg)
         lam = None
         # multipliers only fit the same rows (same objective, grid, measure); otherwise the

@@ -95,6 +95,35 @@ def over_angles(fn: ca.Function, n: int) -> ca.Function:
     return fn.map(f"{fn.name()}_over_{n}", "serial", n, [0, 1], [])
 
 
+class GridRows:
+    """Every per-angle row (epigraph included) on the config's whole grid, in one call of
+    the (compiled) per-angle Function: what the exchange checks and where t starts."""
+
+    def __init__(self, functions: dict, groups, points: int):
+        self.groups = list(groups)
+        self._fn = over_angles(functions["angle"], points)
+        self._grid = ca.DM(crank_grid(points)[None, :])
+        self._epigraph = [i for i, g in enumerate(self.groups) if g.startswith("epigraph")]
+
+    def array(self, x, p) -> np.ndarray:
+        """(groups, N) at the NLP point ``x``."""
+        return self._fn(x, p, self._grid).full()
+
+    def with_epigraph_start(self, x: list, p):
+        """(x, rows): ``x`` with its epigraph variable set to max_k |h_k| (every epigraph
+        row satisfied, one active), from one evaluation at t = 0 (the rows t -+ h_k are
+        -+h_k there); ``x`` unchanged when there is no epigraph."""
+        if not self._epigraph:
+            return x, self.array(x, p)
+        x = list(x)
+        x[4] = 0.0
+        rows = self.array(x, p)
+        h = np.abs(rows[self._epigraph])
+        x[4] = float(np.nanmax(h)) if np.any(np.isfinite(h)) else 1.0
+        rows[self._epigraph] += x[4]
+        return x, rows
+
+
 def row_layout(design_groups, angle_groups, n: int) -> RowLayout:
     names, groups, lb, ub, slices, offset = [], [], [], [], {}, 0
     for group, count in list(design_groups) + [(g, n) for g in angle_groups]:

@@ -154,3 +154,20 @@ def test_without_compilation_the_interpreted_pieces_give_the_same_answer(env, re
     assert runs["off"]["evaluation"] == "interpreted" and reason in runs["off"]["why"]
     assert runs["off"]["success"] and runs["plain"]["success"]
     assert runs["off"]["x"] == pytest.approx(runs["plain"]["x"], abs=1e-9)
+
+
+@pytest.mark.parametrize("objective", ["transmission", "torque"])
+def test_epigraph_start_from_the_grid_rows_equals_the_numpy_model(objective):
+    from solvers.ipopt import bounds_and_start, epigraph_start
+    from solvers.oracle import GridRows
+
+    config = ProblemConfig(objective=objective, points=90)
+    built = pieces(config)
+    rows = GridRows(compile_pieces(built["functions"])[0], built["angle_groups"], config.points)
+    p = parameter_vector(config, Design())
+    for x0_mm in ([280.0, 104.0, 235.0, 164.0], [250.0, 110.0, 230.0, 170.0]):
+        x, _, _ = bounds_and_start(config, x0_mm, 0.0)
+        x, grid_rows = rows.with_epigraph_start(x, p)
+        assert x[4] == pytest.approx(epigraph_start(np.array(x0_mm) / 1000, p, config), rel=1e-12)
+        epi = [i for i, g in enumerate(built["angle_groups"]) if g.startswith("epigraph")]
+        assert np.min(grid_rows[epi]) == pytest.approx(0.0, abs=1e-12)  # one active, none violated
