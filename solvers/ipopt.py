@@ -11,6 +11,14 @@ Hessian of the Lagrangian from the small per-angle Functions of :mod:`solvers.or
 compiled when a C compiler is there (:mod:`solvers.compiled`); ``derivatives="autodiff"``
 is the earlier build, CasADi's AD of the whole N-angle SX graph, kept as the second
 formulation the tests compare against and as the benchmark's baseline.
+
+Presolve (default, structured derivatives): an interior-point method spends its first
+iterations finding which of the thousands of rows matter. IPOPT's own constraint exchange
+(:mod:`solvers.exchange`, IPOPT on a few crank angles) finds them cheaply, and the
+full-grid IPOPT starts from that optimum with its multipliers placed on the full grid's
+rows (warm-start options), checks every row and finishes in a few iterations. If the
+exchange does not settle the start is unchanged; if the presolved solve does not end
+verified, IPOPT solves from the start itself. ``extra["presolve"]`` says what happened.
 """
 from __future__ import annotations
 
@@ -143,21 +151,26 @@ class IpoptDesignSolver:
     builds = 0  # class-wide count of NLP builds, so tests can check nothing rebuilds
     warm_builds = 0  # class-wide count of warm-start solvers made (one per solver at most)
 
+    presolve_inner = "ipopt"  # the presolve of IPOPT is IPOPT's own exchange
+
     def __init__(self, config: ProblemConfig | None = None, ipopt_options: dict | None = None,
-                 prepare_warm_start: bool = False, derivatives: str = "structured", compile: bool = True):
+                 prepare_warm_start: bool = False, derivatives: str = "structured", compile: bool = True,
+                 presolve: bool = True):
         """Build the NLP. IPOPT's warm-start options can only be set when an ``nlpsol`` is
         made, so warm starts use a second ``nlpsol`` of the same NLP: made here with
-        ``prepare_warm_start=True`` (what-if sweeps), otherwise on the first warm start.
-        ``derivatives``: "structured" (default) or "autodiff" (module docstring);
-        ``compile``: compile the structured pieces when a C compiler is there."""
+        ``prepare_warm_start=True`` (what-if sweeps) or ``presolve``, otherwise on the first
+        warm start. ``derivatives``: "structured" (default) or "autodiff" (module docstring);
+        ``compile``: compile the structured pieces when a C compiler is there; ``presolve``
+        (structured only): start from the constraint-exchange optimum (module docstring)."""
         if derivatives not in DERIVATIVES:
             raise ValueError(f"derivatives = {derivatives!r}: expected one of {DERIVATIVES}")
         self.config = config or ProblemConfig()
         self.derivatives, self.compile = derivatives, bool(compile)
+        self.presolve = bool(presolve) and derivatives == "structured"
         self.options = {**DEFAULT_IPOPT_OPTIONS, **(ipopt_options or {})}
         t0 = time.perf_counter()
         self._build()
-        if prepare_warm_start:
+        if prepare_warm_start or self.presolve:
             self._warm()
         self.build_time_s = time.perf_counter() - t0
         type(self).builds += 1
@@ -185,6 +198,25 @@ class IpoptDesignSolver:
         self._solver = ca.nlpsol("ankle_design", "ipopt", self._solver_nlp,
                                  {**self.options, **derivative_options})
         self._warm_solver = None  # the same NLP with warm-start options, made on first use
+        self._presolve = None
+        if self.presolve:
+            from .exchange import ExchangeDesignSolver  # exchange imports this module
+
+            self._presolve = ExchangeDesignSolver(c, inner=self.presolve_inner, compile=self.compile,
+                                                  ipopt_options=self.options)
+
+    def _presolved(self, args, p, config):
+        """(args, multipliers, info): the start moved to the constraint-exchange optimum, with
+        its multipliers on the full grid's rows, or unchanged (multipliers None) when the
+        exchange did not settle."""
+        state = self._presolve.rounds(args["x0"], args["lbx"], args["ubx"], p, config)
+        info = {"inner": self.presolve_inner, "rounds": state["rounds"], "slots_used": len(state["chosen"]),
+                "used": bool(state["converged"] and state["settled"]), "nit": state["nit"],
+                "nlpsol_time_s": state["nlpsol_time"]}
+        if not info["used"]:
+            return args, None, info
+        lam = {"lam_g0": self._presolve.grid_multipliers(state, self.rows), "lam_x0": state["lam"]["lam_x0"]}
+        return {**args, "x0": state["x"]}, lam, info
 
     def _warm(self):
         if self._warm_solver is None:
@@ -210,13 +242,24 @@ class IpoptDesignSolver:
         config = config or self.config
         design = design or Design()
         x0_mm, p, args, lam = self._start(x0_mm, config, design, warm_start)
-        solver = self._solver
-        if lam is not None:
-            args.update(lam)
-            solver = self._warm()
-        run = self._run(solver, args)
-        return self._result(run, x0_mm, config, design, seed, t_call,
-                            warm_started=solver is not self._solver)
+        warm_started, presolved, cold_args = lam is not None, None, args
+        if lam is None and self._presolve is not None:
+            args, lam, presolved = self._presolved(args, p, config)
+        solver = self._solver if lam is None else self._warm()
+        run = self._run(solver, {**args, **(lam or {})})
+        nit = presolved["nit"] if presolved else 0
+        if presolved:
+            run["wall"] += presolved["nlpsol_time_s"]
+        result = self._result(run, x0_mm, config, design, seed, t_call, warm_started=warm_started,
+                              extra={"presolve": presolved}, nit_before=nit)
+        if presolved and presolved["used"] and not result.success:
+            # the presolved start did not end verified: IPOPT from the start itself
+            presolved["fell_back"] = True
+            result = self._result(self._run(self._solver, cold_args), x0_mm, config, design, seed, t_call,
+                                  extra={"presolve": presolved}, nit_before=result.nit,
+                                  message_suffix="; from the exchange optimum IPOPT did not end verified, "
+                                                 "solved from the start")
+        return result
 
     def _start(self, x0_mm, config, design, warm_start):
         """(x0_mm, p, nlpsol arguments, warm-start multipliers or None)."""

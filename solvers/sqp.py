@@ -57,26 +57,20 @@ class SqpDesignSolver(IpoptDesignSolver):
     signature and result type as :class:`~solvers.ipopt.IpoptDesignSolver`."""
 
     solver_name = "sqp"
+    presolve_inner = "sqp"
 
     def __init__(self, config: ProblemConfig | None = None, ipopt_options: dict | None = None,
                  sqp_options: dict | None = None, compile: bool = True, presolve: bool = True):
         """``presolve``: start the full-grid SQP from the constraint-exchange optimum and
         its multipliers (module docstring); False: from the start itself."""
         self.sqp_options = {**SQP_OPTIONS, **(sqp_options or {})}
-        self.presolve = bool(presolve)
-        super().__init__(config, ipopt_options, derivatives="structured", compile=compile)
+        super().__init__(config, ipopt_options, derivatives="structured", compile=compile, presolve=presolve)
 
     def _build(self):
-        super()._build()  # the oracle and IPOPT (the fall-back), then the SQP on the same Functions
+        super()._build()  # the oracle, IPOPT (the fall-back), the presolve; then the SQP
         with c_stdout_silenced():
             self._sqp = ca.nlpsol("ankle_design_sqp", "sqpmethod", self._solver_nlp,
                                   {**self.sqp_options, **self.oracle.options("sqpmethod")})
-        self._presolve = None
-        if self.presolve:
-            from .exchange import ExchangeDesignSolver  # exchange imports this module
-
-            self._presolve = ExchangeDesignSolver(self.config, inner="sqp", compile=self.compile,
-                                                  ipopt_options=self.options)
 
     def solve(self, x0_mm, config: ProblemConfig | None = None, design: Design | None = None,
               seed: int | None = None, warm_start: DesignResult | None = None) -> DesignResult:
@@ -84,17 +78,10 @@ class SqpDesignSolver(IpoptDesignSolver):
         config = config or self.config
         design = design or Design()
         x0_mm, p, args, lam = self._start(x0_mm, config, design, warm_start)
-        start_x0 = args["x0"]
+        start_x0, warm_started = args["x0"], lam is not None
         presolved = None
         if lam is None and self._presolve is not None:
-            state = self._presolve.rounds(args["x0"], args["lbx"], args["ubx"], p, config)
-            presolved = {"rounds": state["rounds"], "slots_used": len(state["chosen"]),
-                         "used": bool(state["converged"] and state["settled"]),
-                         "nlpsol_time_s": state["nlpsol_time"]}
-            if presolved["used"]:
-                lam = {"lam_g0": self._presolve.grid_multipliers(state, self.rows),
-                       "lam_x0": state["lam"]["lam_x0"]}
-                args = {**args, "x0": state["x"]}
+            args, lam, presolved = self._presolved(args, p, config)
         sqp_args = {**args, **(lam or {})}
         with c_stdout_silenced():
             run = self._run(self._sqp, sqp_args)
@@ -103,7 +90,8 @@ class SqpDesignSolver(IpoptDesignSolver):
         fast = {"fast_path": "sqp", "sqp_status": run["stats"].get("return_status", "evaluation_error"),
                 "sqp_iterations": int(run["stats"].get("iter_count", 0)), "presolve": presolved}
         result = self._result(run, x0_mm, config, design, seed, t_call,
-                              warm_started=lam is not None, extra=fast)
+                              warm_started=warm_started, extra=fast,
+                              nit_before=presolved["nit"] if presolved else 0)
         if result.success:
             return result
         # the fall-back: IPOPT from the SQP's last point when it is usable, then (if that
@@ -115,7 +103,7 @@ class SqpDesignSolver(IpoptDesignSolver):
             tries.append(("the SQP's last point", {**args, "x0": np.clip(x_last, lbx, ubx).tolist()}))
         tries.append(("start", {**args, "x0": start_x0}))
         fast.update(fast_path="ipopt fallback", sqp_message=result.message.split(";")[0])
-        nit = fast["sqp_iterations"]
+        nit = result.nit
         for where, ipopt_args in tries:
             fallback = self._run(self._solver, ipopt_args)
             fast["fallback_from"] = where

@@ -152,8 +152,9 @@ def test_solvers_are_built_once_per_structure_and_process(tmp_path, monkeypatch)
     full, exchange = IpoptDesignSolver.builds, ExchangeDesignSolver.builds
     outcome = engine.run(STUDY, config, tmp_path)
     assert outcome.ran == 2 * 2 * 2 * 4
-    # one NLP per (objective, solver kind): the 60 deg variant and every start re-solve it
-    assert IpoptDesignSolver.builds - full == 2 and ExchangeDesignSolver.builds - exchange == 2
+    # one NLP per (objective, solver kind): the 60 deg variant and every start re-solve it;
+    # each full-grid solver holds one exchange solver more, its presolve
+    assert IpoptDesignSolver.builds - full == 2 and ExchangeDesignSolver.builds - exchange == 2 + 2
     assert len(engine._CACHES[STUDY]) == 4
 
 

@@ -406,7 +406,9 @@ def test_iteration_limit_is_a_failure():
     r = solver.solve(_start(config), config=config, design=DESIGN)
     assert not r.success and not r.converged
     assert r.status == "Maximum_Iterations_Exceeded"
-    assert r.nit == 2
+    # the presolve (IPOPT on a few angles, the same cap) did not settle; nit counts it too
+    assert not r.extra["presolve"]["used"]
+    assert r.nit == 2 + r.extra["presolve"]["nit"]
     assert r.message
 
 
