@@ -83,15 +83,22 @@ class ExchangeDesignSolver:
         self._cold = ca.nlpsol("ankle_design_exchange", "ipopt", nlp, ipopt)
         self._warm = ca.nlpsol("ankle_design_exchange_warm", "ipopt", nlp, {**ipopt, **WARM_START_OPTIONS})
         self._sqp = None
+        self._sqp_parts = (nlp, {**SQP_OPTIONS, **oracle.options("sqpmethod")})
         if self.inner == "sqp":
-            with c_stdout_silenced():
-                self._sqp = ca.nlpsol("ankle_design_exchange_sqp", "sqpmethod", nlp,
-                                      {**SQP_OPTIONS, **oracle.options("sqpmethod")})
+            self._sqp = self._new_sqp()  # made here too, so bad options fail at build time
         # every per-angle row (epigraph included) on the whole grid, in one call
         self._grid = crank_grid(c.points)
         self._grid_rows = GridRows(functions, self.groups, c.points)
         self._row_lb = np.array([[ROW_BOUNDS[g][0]] for g in self.groups])
         self._row_ub = np.array([[ROW_BOUNDS[g][1]] for g in self.groups])
+
+    def _new_sqp(self):
+        """A fresh ``sqpmethod`` for each solve: qpOASES hot-starts from the last QP it
+        solved, so a reused one makes a case's answer depend on the cases before it
+        (solvers.sqp); within one solve the rounds share it (one case, one history)."""
+        nlp, options = self._sqp_parts
+        with c_stdout_silenced():
+            return ca.nlpsol("ankle_design_exchange_sqp", "sqpmethod", nlp, options)
 
     def _grid_array(self, x, p) -> np.ndarray:
         return self._grid_rows.array(x, p)
@@ -136,6 +143,8 @@ class ExchangeDesignSolver:
         full-grid rows, {group: array}), rounds, settled, exhausted, nit, nfev, fallbacks,
         nlpsol_time}."""
         grid = self._grid
+        if self._sqp is not None:
+            self._sqp = self._new_sqp()
         chosen: list[int] = [0, config.points // 2]  # theta2 = 0 and 180 deg: gamma's extremes
         rows = self._grid_array(x, p) if rows is None else rows
         for j in self._tightest_angles(rows):  # the tightest angle of each group at the start

@@ -13,10 +13,11 @@ is the earlier build, CasADi's AD of the whole N-angle SX graph, kept as the sec
 formulation the tests compare against and as the benchmark's baseline.
 
 Presolve (default, structured derivatives): an interior-point method spends its first
-iterations finding which of the thousands of rows matter. IPOPT's own constraint exchange
-(:mod:`solvers.exchange`, IPOPT on a few crank angles) finds them cheaply, and the
-full-grid IPOPT starts from that optimum with its multipliers placed on the full grid's
-rows (warm-start options), checks every row and finishes in a few iterations. If the
+iterations finding which of the thousands of rows matter. The constraint exchange of
+:mod:`solvers.exchange` (SQP on a few crank angles, IPOPT behind it) finds them cheaply,
+and the full-grid IPOPT starts from that optimum with its multipliers placed on the full
+grid's rows (warm-start options), checks every row and finishes in a few iterations: the
+presolve only gives the start, the answer is IPOPT's on the full grid. If the
 exchange does not settle the start is unchanged; if the presolved solve does not end
 verified, IPOPT solves from the start itself. ``extra["presolve"]`` says what happened.
 """
@@ -151,7 +152,7 @@ class IpoptDesignSolver:
     builds = 0  # class-wide count of NLP builds, so tests can check nothing rebuilds
     warm_builds = 0  # class-wide count of warm-start solvers made (one per solver at most)
 
-    presolve_inner = "ipopt"  # the presolve of IPOPT is IPOPT's own exchange
+    presolve_inner = "sqp"  # the cheapest presolve (only a start: the answer is IPOPT's own)
 
     def __init__(self, config: ProblemConfig | None = None, ipopt_options: dict | None = None,
                  prepare_warm_start: bool = False, derivatives: str = "structured", compile: bool = True,

@@ -68,9 +68,17 @@ class SqpDesignSolver(IpoptDesignSolver):
 
     def _build(self):
         super()._build()  # the oracle, IPOPT (the fall-back), the presolve; then the SQP
+        self._sqp = self._new_sqp()  # made here too, so bad options fail at build time
+
+    def _new_sqp(self):
+        """A fresh ``sqpmethod`` on the built Functions (about 1 ms). qpOASES hot-starts
+        each QP from the last one it solved, also across solves, so a reused SQP's answer
+        depends (in its last digits, and sometimes by an iteration) on which starts came
+        before it; each solve gets its own, and a case gives the same record whichever
+        cases a worker ran before it."""
         with c_stdout_silenced():
-            self._sqp = ca.nlpsol("ankle_design_sqp", "sqpmethod", self._solver_nlp,
-                                  {**self.sqp_options, **self.oracle.options("sqpmethod")})
+            return ca.nlpsol("ankle_design_sqp", "sqpmethod", self._solver_nlp,
+                             {**self.sqp_options, **self.oracle.options("sqpmethod")})
 
     def solve(self, x0_mm, config: ProblemConfig | None = None, design: Design | None = None,
               seed: int | None = None, warm_start: DesignResult | None = None) -> DesignResult:
@@ -83,6 +91,7 @@ class SqpDesignSolver(IpoptDesignSolver):
         if lam is None and self._presolve is not None:
             args, lam, presolved = self._presolved(args, p, config)
         sqp_args = {**args, **(lam or {})}
+        self._sqp = self._new_sqp()
         with c_stdout_silenced():
             run = self._run(self._sqp, sqp_args)
         if presolved:  # nlpsol_time_s: every nlpsol call of this solve, the presolve's included

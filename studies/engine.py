@@ -202,12 +202,13 @@ def _volatile(key: str) -> bool:
 
 def comparable(record: dict) -> dict:
     """The record without the fields that differ between runs of the same case: its times
-    (every ``*_time_s``, the record's and the result's), the versions and the worker's
-    process id."""
-    out = {k: v for k, v in record.items() if not _volatile(k)}
-    if isinstance(out.get("result"), dict):
-        out["result"] = {k: v for k, v in out["result"].items() if not _volatile(k)}
-    return out
+    (every ``*_time_s`` at any depth: the record's, the result's, a presolve's inside the
+    result's extra), the versions and the worker's process id."""
+    if isinstance(record, dict):
+        return {k: comparable(v) for k, v in record.items() if not _volatile(k)}
+    if isinstance(record, list):
+        return [comparable(v) for v in record]
+    return record
 
 
 def _complete(partial: dict, study: str, config, settings: str, code: str) -> dict:

@@ -402,13 +402,13 @@ def test_no_nan_in_rows_or_jacobian_at_random_crank_rockers(objective):
 
 def test_iteration_limit_is_a_failure():
     config = ProblemConfig(objective="compact", points=N)
-    solver = IpoptDesignSolver(config, ipopt_options={"ipopt.max_iter": 2})
+    # cold (from the start: two iterations cannot reach the optimum; from the presolve's
+    # optimum two may)
+    solver = IpoptDesignSolver(config, ipopt_options={"ipopt.max_iter": 2}, presolve=False)
     r = solver.solve(_start(config), config=config, design=DESIGN)
     assert not r.success and not r.converged
     assert r.status == "Maximum_Iterations_Exceeded"
-    # the presolve (IPOPT on a few angles, the same cap) did not settle; nit counts it too
-    assert not r.extra["presolve"]["used"]
-    assert r.nit == 2 + r.extra["presolve"]["nit"]
+    assert r.nit == 2
     assert r.message
 
 

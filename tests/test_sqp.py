@@ -107,3 +107,19 @@ def test_qpoases_prints_nothing_on_stdout(capfd):
         solver.solve(x0)
     build_solver("sqp-exchange", config).solve(x0)
     assert capfd.readouterr().out == ""
+
+
+@pytest.mark.parametrize("name", NLP_SOLVERS)
+def test_a_solve_does_not_depend_on_the_solves_before_it(name):
+    """qpOASES hot-starts from the last QP it solved; a reused SQP made a start's answer
+    differ in its last digits (and by an iteration) after other starts. Records must be
+    the same whichever cases a worker ran first: bitwise, here."""
+    config = ProblemConfig(objective="transmission", points=36)
+    a, b = crank_rocker_starts(2, config, seed=0)
+    used = build_solver(name, config)
+    first = used.solve(a)
+    used.solve(b)
+    again = used.solve(a)
+    fresh = build_solver(name, config).solve(a)
+    for r in (again, fresh):
+        assert r.x == first.x and r.fun == first.fun and r.nit == first.nit
