@@ -210,15 +210,176 @@ def group_violations(lengths_mm, p, config: ProblemConfig, theta2, range_band: f
     return out
 
 
+# --- the fast evaluation of a population: one model per generation ----------------------------
+
+def _extreme(a, reduce, nan_reduce, nan_when_infinite: bool = False):
+    """Row-wise ``reduce`` of ``a`` (S, N) and the rows holding a NaN, whose value is then
+    ``nan_reduce`` over the rest (NaN when nothing is left). ``nan_when_infinite``: an
+    infinity counts as a NaN (for ``|f| / A``, which stands for ``|f| / A + (0 f) c / I``)."""
+    value = reduce(a, axis=1)
+    flag = ~np.isfinite(value) if nan_when_infinite else np.isnan(value)
+    if flag.any():
+        rest = a[flag]
+        if nan_when_infinite:
+            rest[~np.isfinite(rest)] = np.nan
+        value[flag] = nan_reduce.reduce(rest, axis=1)
+    return value, flag
+
+
+def _population_extremes(r, p, theta2, measure: str) -> dict:
+    """Per column of ``r`` (4, S, metres), the extreme over the crank grid of every
+    per-angle quantity the DE constraint groups read, each *exactly* (bit for bit) what
+    :func:`group_violations` reduces: {name: (extreme (S,), rows with a NaN)}. In a row with
+    a NaN the extreme is over the other angles (the reference counts the NaN angles as
+    :data:`NAN_VIOLATION`).
+
+    The numpy twin of :func:`formulation.cycle.point_model` restricted to what DE reads: the
+    same operations on the same operands in the same order, element by element (so the
+    same floating-point values), with each sin and cos taken once (the reference takes
+    cos(theta4) and sin(theta4) three times each, for the statics and the rocker's stress),
+    without what no DE group reads (the crank torque, sin gamma unless it is the
+    singularity measure), and reduced over the grid before the per-row transforms. Each
+    transform of a group (``x / allowable - 1``, ``x - limit``, ``limit - x``, the
+    eigenvalue ``(3 - sqrt(1 + 4 q)) / 2``, the violation) is monotone under IEEE rounding,
+    so the worst of the transformed rows is the transform of the extreme, bit for bit.
+    Ground and coupler: sigma = |f| / A + (0 f) c / I, which is |f| / A for a finite f and
+    NaN for an infinite one. tests/test_de.py checks all of it against the reference on
+    random populations and through seeded DE runs."""
+    fx, fy, arm, area, second, fibre = (p[PARAMETERS.index(k)] for k in MODEL_KEYS)
+    r1, r2, r3, r4 = (ri[:, None] for ri in r)
+    t2 = np.asarray(theta2, dtype=float)[None, :]
+    c2, s2 = np.cos(t2), np.sin(t2)
+    # smooth_form (formulation.kinematics)
+    ax, ay = r2 * c2, r2 * s2
+    phi = np.pi - np.arctan2(ay, r1 - ax)
+    s = np.sqrt((ax - r1) ** 2 + ay ** 2)
+    ss = s ** 2
+    r3s, r4s = r3 ** 2, r4 ** 2
+    lam = np.arccos((r4s + ss - r3s) / (2 * r4 * s))
+    psi = np.arccos((r3s + ss - r4s) / (2 * r3 * s))
+    gamma = np.arccos((r3s + r4s - ss) / (2 * r3 * r4))
+    theta3 = phi - np.pi + psi
+    theta4 = phi - lam
+    del ax, ay, phi, s, ss, lam, psi
+    # pin_forces (formulation.statics)
+    c3, s3, c4, s4 = np.cos(theta3), np.sin(theta3), np.cos(theta4), np.sin(theta4)
+    tension = arm * (c4 * fy - s4 * fx) / (r4 * np.sin(theta3 - theta4))
+    f43x, f43y = tension * c3, tension * s3
+    del c3, s3
+    # beam stresses (formulation.stress)
+    crank = (np.abs(f43x * c2 + f43y * s2) / area
+             + np.abs(-f43x * s2 + f43y * c2) * r2 * fibre / second)
+    beyond = arm > r4
+    far0, far1 = np.where(beyond, fx, -f43x), np.where(beyond, fy, -f43y)
+    rocker = (np.maximum(np.abs((f43x - fx) * c4 + (f43y - fy) * s4), np.abs(far0 * c4 + far1 * s4)) / area
+              + np.abs(-far0 * s4 + far1 * c4) * np.abs(r4 - arm) * fibre / second)
+    del far0, far1, c4, s4
+    out = {"gamma_min": _extreme(gamma, np.min, np.fmin), "gamma_max": _extreme(gamma, np.max, np.fmax),
+           "stress_crank": _extreme(crank, np.max, np.fmax), "stress_rocker": _extreme(rocker, np.max, np.fmax)}
+    del crank, rocker
+    for key, force in (("stress_ground", f43x), ("stress_coupler", tension)):
+        largest, flag = _extreme(np.abs(force), np.max, np.fmax, nan_when_infinite=True)
+        out[key] = (largest / area, flag)
+    del f43x, f43y
+    # singularity (formulation.singularity)
+    if measure == "eigenvalue":
+        q, flag = _extreme(np.cos(theta3 - t2) ** 2 + np.cos(theta4 - theta3) ** 2, np.max, np.fmax)
+        out["margin_min"] = ((3 - np.sqrt(1 + 4 * q)) / 2, flag)
+    else:
+        out["margin_min"] = _extreme(np.sin(theta4 - theta3), np.min, np.fmin)
+    out["_torque_parts"] = (tension, r2, theta3, t2)  # for the torque objective of some columns
+    return out
+
+
+def fast_group_violations(lengths_mm, p, config: ProblemConfig, theta2, range_band: float = 0.0,
+                          objective: str | None = None) -> tuple[dict, np.ndarray, np.ndarray]:
+    """:func:`group_violations` (the same values, bit for bit) from one evaluation of the
+    model per population (:func:`_population_extremes`), and, for ``objective``
+    ``"transmission"`` or ``"torque"``, the objective of :func:`objective_columns` for the
+    feasible columns (every group 0: the only ones scipy asks the objective of).
+
+    Returns (violations, objective values (S,), mask of the columns whose value is given)."""
+    r = np.asarray(lengths_mm, dtype=float) / 1000.0
+    n = r.shape[1]
+    out = {}
+    with np.errstate(all="ignore"):
+        drows = design_rows(list(r), p, config.fixes_ground)
+        rng = np.asarray(drows["rocker_range"], dtype=float)
+        out["rocker_range"] = np.where(np.isnan(rng), NAN_VIOLATION, np.maximum(np.abs(rng) - range_band, 0.0))
+        g = violation("grashof", np.asarray(drows["grashof"]))
+        out["grashof"] = np.max(np.where(np.isnan(g), NAN_VIOLATION, g), axis=0)
+        e = _population_extremes(r, p, theta2, config.singularity_measure)
+        allowable = _param(p, "allowable_stress_pa")
+        rows = {"transmission_min": (e["gamma_min"][0] - _param(p, "gamma_min_rad"), e["gamma_min"][1]),
+                "transmission_max": (_param(p, "gamma_max_rad") - e["gamma_max"][0], e["gamma_max"][1]),
+                **{f"stress_{link}": (e[f"stress_{link}"][0] / allowable - 1.0, e[f"stress_{link}"][1])
+                   for link in ("ground", "crank", "coupler", "rocker")},
+                "singularity": (e["margin_min"][0] - _param(p, "singularity_min"), e["margin_min"][1])}
+        for key, (worst_row, has_nan) in rows.items():
+            v = violation(key, worst_row)
+            out[key] = np.where(has_nan, np.fmax(NAN_VIOLATION, v), v)
+        if config.fixes_ground:
+            gl = violation("ground_length", np.atleast_2d(drows["ground_length"]))
+            out["ground_length"] = np.max(np.where(np.isnan(gl), NAN_VIOLATION, gl), axis=0)
+        values = np.full(n, np.nan)
+        given = np.zeros(n, dtype=bool)
+        if objective in ("transmission", "torque"):
+            given = np.ones(n, dtype=bool)
+            for v in out.values():
+                given &= v == 0
+            if objective == "transmission":
+                values[given] = np.degrees(np.maximum(np.abs(e["gamma_max"][0][given] - np.pi / 2),
+                                                      np.abs(e["gamma_min"][0][given] - np.pi / 2)))
+            elif given.any():
+                tension, r2, theta3, t2 = e["_torque_parts"]
+                torque = -tension[given] * r2[given] * np.sin(theta3[given] - t2)
+                values[given] = np.max(np.abs(torque), axis=1)
+    return out, values, given
+
+
+def _param(p, name):
+    return p[PARAMETERS.index(name)]
+
+
+class _PopulationObjective:
+    """The objective values of the last population the constraints saw, by column: scipy
+    asks for the constraints of a whole trial population and then for the objective of its
+    feasible members, so the objective reads what the constraints' model evaluation found
+    instead of evaluating the model again. Lives in one process (``workers == 1``)."""
+
+    def __init__(self):
+        self.values: dict[bytes, float] = {}
+
+    @staticmethod
+    def _keys(cols) -> list[bytes]:
+        rows = np.ascontiguousarray(np.asarray(cols, dtype=float).T)
+        return [row.tobytes() for row in rows]
+
+    def store(self, cols, values, given) -> None:
+        keys = self._keys(cols)
+        self.values = {keys[j]: float(values[j]) for j in np.flatnonzero(given)}
+
+    def lookup(self, cols) -> tuple[np.ndarray, np.ndarray]:
+        keys = self._keys(cols)
+        found = np.array([k in self.values for k in keys], dtype=bool)
+        values = np.array([self.values.get(k, np.nan) for k in keys], dtype=float)
+        return values, found
+
+
 @dataclass(frozen=True, eq=False)
 class DEConstraints:
     """The constraint function handed to scipy: (M, S) worst violations per group. Pure and
-    picklable (``workers > 1``)."""
+    picklable (``workers > 1``). ``fast`` (default) evaluates them by
+    :func:`fast_group_violations` (the same values as :func:`group_violations`, the
+    reference, which ``fast=False`` uses); with ``shared``, it also leaves the objective of
+    the feasible columns there for :class:`DEObjective`."""
 
     config: ProblemConfig
     p: np.ndarray
     theta2: np.ndarray
     range_band: float
+    fast: bool = True
+    shared: _PopulationObjective | None = None
 
     @property
     def groups(self) -> tuple[str, ...]:
@@ -226,23 +387,38 @@ class DEConstraints:
 
     def __call__(self, x):
         cols, one = _columns(x)
-        v = group_violations(cols, self.p, self.config, self.theta2, self.range_band)
+        if self.fast:
+            objective = self.config.objective if self.shared is not None else None
+            v, values, given = fast_group_violations(cols, self.p, self.config, self.theta2, self.range_band,
+                                                     objective)
+            if self.shared is not None:
+                self.shared.store(cols, values, given)
+        else:
+            v = group_violations(cols, self.p, self.config, self.theta2, self.range_band)
         out = np.stack([v[g] for g in self.groups])
         return out[:, 0] if one else out
 
 
 @dataclass(frozen=True, eq=False)
 class DEObjective:
-    """The objective handed to scipy (reporting unit), NaN -> a large finite value. Pure."""
+    """The objective handed to scipy (reporting unit), NaN -> a large finite value. Pure.
+    With ``shared``, the columns the constraints have just evaluated are read from there
+    (the same values), the others computed by :func:`objective_columns`."""
 
     objective: str
     p: np.ndarray
     theta2: np.ndarray
+    shared: _PopulationObjective | None = None
 
     def __call__(self, x):
         cols, one = _columns(x)
         with np.errstate(all="ignore"):
-            f = objective_columns(cols, self.p, self.objective, self.theta2)
+            if self.shared is not None:
+                f, found = self.shared.lookup(cols)
+                if not found.all():
+                    f[~found] = objective_columns(cols[:, ~found], self.p, self.objective, self.theta2)
+            else:
+                f = objective_columns(cols, self.p, self.objective, self.theta2)
         f = np.where(np.isfinite(f), f, 1e12)
         return float(f[0]) if one else f
 
@@ -290,7 +466,7 @@ def solve_de(config: ProblemConfig, design: Design | None = None, seed: int = 0,
              maxiter: int = 3000, tol: float = 1e-8, atol: float = 0.0, popsize: int = 15,
              workers: int = 1, polish: bool = False, range_band: float = RANGE_BAND,
              strategy: str = "best1bin", mutation=(0.5, 1.0), recombination: float = 0.7,
-             init: str = "sobol") -> DesignResult:
+             init: str = "sobol", fast: bool = True) -> DesignResult:
     """DE on our problem (``config.objective`` under every constraint group of the NLP).
 
     Parameters
@@ -304,6 +480,12 @@ def solve_de(config: ProblemConfig, design: Design | None = None, seed: int = 0,
         the objective over processes (scipy then evaluates the constraints serially).
     polish : bool, an SLSQP step on the same numpy rows with the exact range equality.
     range_band : float, DE's band on |range - target| / target.
+    fast : bool, True (default): the constraints evaluate the model once per population
+        (:func:`fast_group_violations`) and, with ``workers == 1``, leave the objective of
+        the feasible members for the objective function; False: the straightforward
+        reference path (:func:`group_violations`, :func:`objective_columns`, the model
+        evaluated again for the objective). Both give the same values bit for bit, so the
+        same result (tests/test_de.py); ``fast`` only saves time.
 
     Returns
     -------
@@ -312,9 +494,11 @@ def solve_de(config: ProblemConfig, design: Design | None = None, seed: int = 0,
     design = design or Design()
     p = parameter_vector(config, design)
     theta2 = crank_grid(config.points)
-    cons_fn = DEConstraints(config, p, theta2, range_band)
-    obj_fn = DEObjective(config.objective, p, theta2)
     vectorized = workers == 1
+    shared = _PopulationObjective() if fast and vectorized and config.objective in ("transmission", "torque") \
+        else None
+    cons_fn = DEConstraints(config, p, theta2, range_band, fast=fast, shared=shared)
+    obj_fn = DEObjective(config.objective, p, theta2, shared=shared)
     cons = _Counted(cons_fn)  # scipy evaluates constraints in this process, also with workers
     obj = _Counted(obj_fn) if vectorized else obj_fn
     t0 = time.perf_counter()

@@ -4,6 +4,7 @@ fine-grid feasibility, re-checked here independently; agreement with IPOPT on we
 objectives within stated tolerances)."""
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -243,6 +244,63 @@ def test_group_violations_handle_nan_and_match_the_rows():
     # a linkage that does not assemble is infeasible in every group the model cannot evaluate
     assert v["grashof"][1] > 0 and v["transmission_min"][1] == de.NAN_VIOLATION
     assert v["grashof"][2] > 0 and v["rocker_range"][2] > 0  # a change point is never feasible
+
+
+# Linkages at the edges of the model: the paper's design; coupler and rocker collinear at
+# theta2 = 0 (|r3 - r4| = r1 - r2, sin(theta3 - theta4) = 0 there); a change point; a crank
+# as long as the ground; equal links; two that cannot assemble over part of the cycle.
+EDGE_MM = np.array([[280.0, 104.0, 235.0, 164.0], [280.0, 100.0, 100.0, 280.0], [280.0, 100.0, 280.0, 100.0],
+                    [280.0, 280.0, 100.0, 100.0], [100.0, 100.0, 100.0, 100.0], [280.0, 100.0, 190.0, 90.0],
+                    [280.0, 300.0, 300.0, 300.0], [280.0, 100.0, 200.0, 180.0]]).T
+DE_OPTIMUM_MM = np.array([280.0, 100.0, 253.36775624747634, 155.57885498788727])  # transmission, seed 5
+
+
+@pytest.mark.parametrize("objective, points, ground_mm, measure", [
+    ("transmission", 90, 280.0, "eigenvalue"), ("torque", 36, 280.0, "eigenvalue"),
+    ("transmission", 72, None, "jacobian"), ("torque", 90, None, "eigenvalue"),
+    ("compact", 36, 280.0, "jacobian")])
+def test_fast_group_violations_are_the_reference_bit_for_bit(objective, points, ground_mm, measure):
+    """The DE's one-model-per-population path against the straightforward one on random
+    populations: linkages that do not assemble (NaN rows), edge cases, and designs near an
+    optimum (many feasible, so the objective it leaves for scipy is checked too)."""
+    config = ProblemConfig(objective=objective, points=points, ground_mm=ground_mm, singularity_measure=measure)
+    p = parameter_vector(config, Design())
+    theta2 = crank_grid(points)
+    rng = np.random.default_rng(points)
+    x = np.hstack([EDGE_MM, rng.uniform(100.0, 300.0, (4, 40)),
+                   DE_OPTIMUM_MM[:, None] + rng.normal(0.0, 3.0, (4, 40)),
+                   PAPER_MM[:, None] + rng.normal(0.0, 2.0, (4, 20))])
+    if ground_mm is not None:
+        x[0] = ground_mm
+    checked = 0
+    for band in (de.RANGE_BAND, 1.0):  # a wide band makes many near-optimal designs feasible
+        ref = de.group_violations(x, p, config, theta2, band)
+        fast, values, given = de.fast_group_violations(x, p, config, theta2, band, objective)
+        assert list(fast) == list(ref)
+        for g in ref:
+            np.testing.assert_array_equal(fast[g], ref[g], err_msg=g)
+            np.testing.assert_array_equal(np.signbit(fast[g]), np.signbit(ref[g]), err_msg=g)
+        assert any(np.any(ref[g] == de.NAN_VIOLATION) for g in de.PER_ANGLE_GROUPS)  # NaN rows were there
+        feasible = ~(sum(ref.values()) > 0)  # scipy's test
+        if objective in ("transmission", "torque"):
+            np.testing.assert_array_equal(given, feasible)
+            with np.errstate(all="ignore"):
+                np.testing.assert_array_equal(values[given], de.objective_columns(x[:, given], p, objective, theta2))
+            checked += int(given.sum())
+        else:
+            assert not given.any()
+    assert objective not in ("transmission", "torque") or checked > 10
+
+
+@pytest.mark.parametrize("objective", ["transmission", "torque", "paper"])
+def test_fast_de_run_is_the_reference_run(objective):
+    """A seeded DE run with the fast functions takes the same path as with the reference
+    ones: the same x, objective, generations and evaluations, bit for bit."""
+    config = ProblemConfig(objective=objective, points=36, ground_mm=280.0)
+    runs = [de.solve_de(config, seed=3, maxiter=150, popsize=8, fast=fast) for fast in (True, False)]
+    a, b = (dataclasses.replace(r, wall_time_s=0.0) for r in runs)
+    assert a.x == b.x and a.fun == b.fun and a.nit == b.nit and a.nfev == b.nfev
+    assert a == b
 
 
 @pytest.fixture(scope="module")
