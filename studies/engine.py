@@ -25,6 +25,12 @@ partial record, an ``error`` record, or one made with other settings or code is 
 and never counted. Records are written by the process that called :func:`run` (workers
 return them), so a cluster's workers need no shared file system.
 
+A study may also define ``case_cost(case, config) -> float``, a rough estimate of a case's
+seconds: the cases then go to the workers longest first, in chunks of about the same cost
+(:func:`cost_chunks`), so that no long case is left to run alone at the end. It orders
+the work only; a record does not depend on it. :func:`run_many` runs several studies on one
+executor (one pool, their cases balanced together), as ``ankle-design reproduce`` does.
+
 Executors (:class:`Executor`): ``serial`` (in this process), a local process pool
 (``jobs`` > 1, spawned processes), or Dask distributed (``scheduler="tcp://host:8786"``,
 the ``cluster`` extra), all through ``concurrent.futures``. A case's record does not depend
@@ -39,6 +45,7 @@ import json
 import multiprocessing
 import os
 import sys
+import threading
 import time
 import traceback
 from collections.abc import Sequence
@@ -173,6 +180,36 @@ def chunks(cases: Sequence, workers: int) -> list[list]:
     return [list(cases[i:i + size]) for i in range(0, len(cases), size)]
 
 
+#: With case costs, a chunk holds about 1 / (COST_CHUNKS_PER_WORKER * workers) of the whole
+#: work: the long cases go alone, the short ones together (few tasks), the last ones small.
+COST_CHUNKS_PER_WORKER = 64
+
+
+def cost_chunks(items: Sequence, costs: Sequence[float], workers: int) -> list[list]:
+    """``items`` longest first (the estimated ``costs``; ties in the given order), cut into
+    consecutive chunks of about the same cost and at most :data:`MAX_CHUNK` items: handed
+    out in this order, the work ends about together on every worker (longest processing
+    time first)."""
+    order = sorted(range(len(items)), key=lambda i: -float(costs[i]))
+    target = sum(float(c) for c in costs) / (COST_CHUNKS_PER_WORKER * max(1, workers))
+    out, chunk, load = [], [], 0.0
+    for i in order:
+        if chunk and (load + float(costs[i]) > target or len(chunk) >= MAX_CHUNK):
+            out.append(chunk)
+            chunk, load = [], 0.0
+        chunk.append(items[i])
+        load += float(costs[i])
+    if chunk:
+        out.append(chunk)
+    return out
+
+
+def process_cache(name: str) -> dict:
+    """A dict that lives as long as this process, shared by every study that asks for it
+    by ``name`` (the IPOPT solvers that compare and robustness both build)."""
+    return _CACHES.setdefault(name, {})
+
+
 # --- records -------------------------------------------------------------------------------------
 
 def record_path(out_dir: Path, case) -> Path:
@@ -252,7 +289,30 @@ def run(study: str, config, out_dir, executor: Executor | None = None, progress:
     an interrupted run keeps every finished case. ``progress`` shows a tqdm bar on stderr
     (only on a terminal).
     """
-    executor = executor or Executor()
+    outcome = run_many([(study, config, out_dir)], executor, progress=progress)[0]
+    if isinstance(outcome, BaseException):
+        raise outcome
+    return outcome
+
+
+@dataclass
+class _Run:
+    """One study of :func:`run_many` between its plan and its outcome."""
+
+    study: str
+    module: object
+    config: object
+    out_dir: Path
+    cases: list
+    settings: str
+    code: str
+    records: dict
+    todo: list
+    t0: float
+    done: float = 0.0
+
+
+def _start(study: str, config, out_dir) -> _Run:
     module = importlib.import_module(study)
     out_dir = Path(out_dir)
     (out_dir / RECORDS_DIR).mkdir(parents=True, exist_ok=True)
@@ -270,37 +330,147 @@ def run(study: str, config, out_dir, executor: Executor | None = None, progress:
             records[case.name] = previous
         else:
             todo.append(case)
-    reused = len(records)
-    bar = tqdm(total=len(cases), initial=reused, desc=study.rsplit(".", 1)[-1], unit="case",
-               disable=True if not progress else None, file=sys.stderr, dynamic_ncols=True)
+    return _Run(study, module, config, out_dir, cases, settings, code, records, todo, t0)
 
-    def finish(case, partial):
-        record = _write(out_dir, case, _complete(partial, study, config, settings, code))
-        records[case.name] = record
-        bar.update(1)
 
-    try:
-        if executor.kind == "serial" or len(todo) <= 1 and executor.kind != "dask":
-            for case in todo:
-                finish(case, execute_case(study, case, config))
-        elif todo:
-            client, pool, workers = _pool(executor, len(todo))
-            try:
-                futures = {pool.submit(execute_cases, study, chunk, config): chunk
-                           for chunk in chunks(todo, workers)}
-                for future in concurrent.futures.as_completed(futures):
-                    for case, partial in zip(futures[future], future.result()):
-                        finish(case, partial)
-            finally:
-                if client is None:
-                    pool.shutdown(wait=True, cancel_futures=True)
+def _tasks(runs: Sequence[_Run], workers: int) -> list[tuple[int, list]]:
+    """(run index, cases) per task: longest first in cost chunks when every study with work
+    estimates its cases' costs (:func:`cost_chunks`), else each study's cases in
+    consecutive :func:`chunks`, in plan order."""
+    busy = [(k, r) for k, r in enumerate(runs) if r.todo]
+    if busy and all(hasattr(r.module, "case_cost") for _, r in busy):
+        items = [(k, case) for k, r in busy for case in r.todo]
+        costs = [runs[k].module.case_cost(case, runs[k].config) for k, case in items]
+        out = []
+        for chunk in cost_chunks(items, costs, workers):
+            by_run: dict[int, list] = {}
+            for k, case in chunk:
+                by_run.setdefault(k, []).append(case)
+            out += list(by_run.items())
+        return out
+    return [(k, chunk) for k, r in busy for chunk in chunks(r.todo, workers)]
+
+
+def run_many(studies: Sequence[tuple], executor: Executor | None = None, progress: bool = False) -> list:
+    """:func:`run` for several ``(study, config, out_dir)`` on one executor: one pool for
+    all, their cases balanced together (longest first when the studies estimate costs). A
+    study that cannot start (its plan raises) does not stop the others: its entry in the
+    returned list is that exception, the others' their :class:`Outcome`."""
+    return submit_many(studies, executor, progress).outcomes()
+
+
+class Batch:
+    """Studies whose cases run on one executor while the caller does other work
+    (:func:`submit_many`); each record is written as its case finishes, by the thread that
+    collects the results (the executor's), and :meth:`outcomes` waits for them all."""
+
+    def __init__(self, runs: list, executor: Executor, progress: bool):
+        self.runs = runs
+        self._live = [r for r in runs if isinstance(r, _Run)]
+        self._reused = [len(r.records) if isinstance(r, _Run) else 0 for r in runs]
+        self._errors: list[BaseException] = []
+        self._futures: list = []
+        self._client = self._pool = None
+        self._closed = False
+        self._lock = threading.Lock()
+        self._pending = 0
+        self._collected = threading.Event()  # every submitted task's results written
+        live = self._live
+        self._bar = tqdm(total=sum(len(r.cases) for r in live), initial=sum(len(r.records) for r in live),
+                         desc=live[0].study.rsplit(".", 1)[-1] if len(live) == 1 else "studies", unit="case",
+                         disable=True if not progress or not live else None, file=sys.stderr,
+                         dynamic_ncols=True)
+        n_todo = sum(len(r.todo) for r in live)
+        try:
+            if executor.kind == "serial" or n_todo <= 1 and executor.kind != "dask":
+                for run in live:  # here and now
+                    for case in run.todo:
+                        self._finish(run, case, execute_case(run.study, case, run.config))
+            elif n_todo:
+                self._client, self._pool, workers = _pool(executor, n_todo)
+                tasks = _tasks(live, workers)
+                self._pending = len(tasks)
+                for k, cases in tasks:
+                    future = self._pool.submit(execute_cases, live[k].study, cases, live[k].config)
+                    self._futures.append(future)
+                    future.add_done_callback(lambda f, run=live[k], cases=cases: self._collect(run, cases, f))
+        except BaseException:
+            self.cancel()
+            raise
+        finally:
+            if not self._futures:
+                self._collected.set()
+
+    def _finish(self, run: _Run, case, partial) -> None:
+        record = _write(run.out_dir, case, _complete(partial, run.study, run.config, run.settings, run.code))
+        run.records[case.name] = record
+        run.done = time.perf_counter()
+        self._bar.update(1)
+
+    def _collect(self, run: _Run, cases, future) -> None:
+        # called once per task, done or cancelled (a future runs its callbacks after it
+        # wakes its waiters, so outcomes() waits for this, not for the futures)
+        try:
+            if not future.cancelled():
+                for case, partial in zip(cases, future.result()):
+                    self._finish(run, case, partial)
+        except BaseException as exc:  # raised by outcomes(), in the caller's thread
+            self._errors.append(exc)
+        finally:
+            with self._lock:
+                self._pending -= 1
+                if self._pending <= 0:
+                    self._collected.set()
+
+    def cancel(self, wait: bool = False) -> None:
+        """Drop the cases not yet started (the running ones finish); idempotent."""
+        if self._closed:
+            return
+        self._closed = True
+        try:
+            if self._pool is not None:
+                if self._client is None:
+                    self._pool.shutdown(wait=wait, cancel_futures=True)
                 else:  # closing the client cancels what is still queued on the cluster
-                    pool.shutdown(wait=False)
-                    client.close()
-    finally:
-        bar.close()
-    return Outcome(records=[records[c.name] for c in cases if c.name in records], ran=len(todo),
-                   reused=reused, wall_time_s=time.perf_counter() - t0)
+                    self._pool.shutdown(wait=False)
+                    self._client.close()
+        finally:
+            self._bar.close()
+
+    def outcomes(self) -> list:
+        """Wait for every case; each study's :class:`Outcome` (or the exception that stopped
+        it from starting), in the order given. Raises what a worker raised."""
+        try:
+            while not self._collected.wait(timeout=1.0):
+                pass
+        except BaseException:
+            self.cancel(wait=True)
+            raise
+        self.cancel(wait=True)
+        if self._errors:
+            raise self._errors[0]
+        out = []
+        for run, n_reused in zip(self.runs, self._reused):
+            if not isinstance(run, _Run):
+                out.append(run)
+                continue
+            end = run.done if run.todo else time.perf_counter()
+            out.append(Outcome(records=[run.records[c.name] for c in run.cases if c.name in run.records],
+                               ran=len(run.todo), reused=n_reused, wall_time_s=max(0.0, end - run.t0)))
+        return out
+
+
+def submit_many(studies: Sequence[tuple], executor: Executor | None = None, progress: bool = False) -> Batch:
+    """Start :func:`run_many`'s work and return at once (a serial executor runs it here
+    first): :meth:`Batch.outcomes` waits for the results, :meth:`Batch.cancel` drops what
+    has not started."""
+    runs: list = []
+    for study, config, out_dir in studies:
+        try:
+            runs.append(_start(study, config, out_dir))
+        except Exception as exc:  # reported for this study alone
+            runs.append(exc)
+    return Batch(runs, executor or Executor(), progress)
 
 
 def errors(records: Sequence[dict]) -> list[str]:

@@ -107,6 +107,39 @@ def test_a_local_process_pool_gives_the_same_records(serial, tmp_path):
     assert len({r["worker"] for r in pooled.records}) == 2  # both processes worked
 
 
+def test_two_studies_on_one_pool_give_each_its_own_records(serial, tmp_path):
+    """run_many: robustness and compare balanced together on one pool of 2 processes (their
+    cases longest first, case_cost) write the records each would alone, in plan order; a
+    study whose plan raises is reported for itself and does not stop the other."""
+    from studies import compare
+
+    _, first = serial
+    small = compare.CompareConfig(seeds=(0,), objectives=("compact",), points=36, ipopt_starts=1, de_maxiter=40,
+                                  de_popsize=5, paper_readings=False, band_reference=False, jobs=1)
+    alone = engine.run("studies.compare", small, tmp_path / "alone")
+    both = engine.run_many([(STUDY, TINY, tmp_path / "r"), ("studies.compare", small, tmp_path / "c"),
+                            ("studies.noop", None, tmp_path / "n")], engine.Executor(jobs=2))
+    assert comparable(both[0]) == comparable(first) and both[0].ran == len(first.records)
+    assert comparable(both[1]) == comparable(alone) and both[1].ran == len(alone.records)
+    assert [r["name"] for r in both[0].records] == [c.name for c in robustness.plan(TINY)]
+    assert isinstance(both[2], Exception)  # NoopConfig None: its plan raises
+    again = engine.run_many([(STUDY, TINY, tmp_path / "r")], engine.Executor(jobs=2))[0]
+    assert again.ran == 0 and again.reused == len(first.records)
+
+
+@pytest.mark.parametrize("n", [1, 5, 40, 1000])
+def test_cost_chunks_cover_every_case_once_longest_first(n):
+    costs = [((7 * i) % 11) + 0.5 for i in range(n)]
+    items = list(range(n))
+    parts = engine.cost_chunks(items, costs, 2)
+    flat = [i for part in parts for i in part]
+    assert sorted(flat) == items
+    assert [costs[i] for i in flat] == sorted(costs, reverse=True)  # longest first, ties in order
+    assert max(len(p) for p in parts) <= engine.MAX_CHUNK
+    target = sum(costs) / (engine.COST_CHUNKS_PER_WORKER * 2)
+    assert all(len(p) == 1 or sum(costs[i] for i in p) <= target + 1e-12 for p in parts)
+
+
 def test_a_dask_local_cluster_gives_the_same_records(serial, tmp_path):
     import distributed  # the test extra installs it: this test never skips
 
