@@ -229,11 +229,35 @@ def solve_result(case: Case, config: CompareConfig, solvers: _Solvers):
     raise ValueError(f"case.solver = {case.solver!r}: expected one of {SOLVER_ORDER}")
 
 
+def process_solvers() -> _Solvers:
+    """The IPOPT solvers of this process, built once per structure for every study that
+    solves the NLP here (compare and robustness: ``ankle-design reproduce`` runs both on
+    one pool, and a worker builds each NLP once for both)."""
+    return engine.process_cache("studies.nlp-solvers").setdefault("solvers", _Solvers())
+
+
+#: Rough seconds per case at the reproduce settings (360 angles, 4 starts, DE at tol 1e-8),
+#: measured on the 2-core machine; only the order in which the engine hands cases out
+#: depends on them (longest first), never a record.
+CASE_COST_S = {SOLVER_IPOPT: 1.5, SOLVER_EXCHANGE: 0.3, SOLVER_BAND: 4.0, SOLVER_DE: 1.6,
+               "de-paper-printed": 0.3, "de-paper-intended": 0.1}
+OBJECTIVE_COST = {"compact": 1.5, "paper": 0.6, "torque": 1.2, "transmission": 0.8}
+
+
+def case_cost(case: Case, config: CompareConfig) -> float:
+    """The engine's estimate of a case's seconds (:data:`CASE_COST_S`), for the order of
+    the work: IPOPT's grows with its starts and the grid, DE's with its generations."""
+    base = CASE_COST_S.get(case.solver, 1.0)
+    if case.solver in (SOLVER_IPOPT, SOLVER_EXCHANGE, SOLVER_BAND):
+        return base * OBJECTIVE_COST.get(case.objective, 1.0) * config.ipopt_starts / 4 * config.points / 360
+    return base * config.points / 360 * min(config.de_maxiter, 500) / 500
+
+
 def solve_case(case: Case, config: CompareConfig, cache: dict) -> dict:
     """The study engine's entry (:mod:`studies.engine`): one case's DesignResult, JSON-ready
     (without IPOPT's multipliers), and the one-off build time of the IPOPT solver it used.
-    The solvers live in ``cache``: built once per structure and worker process."""
-    solvers = cache.setdefault("solvers", _Solvers())
+    The solvers are built once per structure and worker process (:func:`process_solvers`)."""
+    solvers = cache.setdefault("solvers", process_solvers())
     d = solve_result(case, config, solvers).to_dict()
     d["extra"] = {k: v for k, v in d.get("extra", {}).items() if k not in ("lam_g", "lam_x")}
     d["ipopt_build_time_s"] = solvers.build_time_s.get(config.problem(case.objective).structure_key())
@@ -569,18 +593,25 @@ TABLE_FORMATS = {"best": ".6g", "median": ".6g", "max_violation": ".1e", "median
 
 # --- the reproduce section --------------------------------------------------------------------------
 
+def reproduce_study(rconfig, out_dir) -> tuple[str, CompareConfig, Path]:
+    """The study ``ankle-design reproduce``'s "nlp_vs_de" runs: (module, its config, its
+    directory), the reproduce grid and seeds (fewer with --quick)."""
+    quick = rconfig.quick
+    config = CompareConfig(seeds=tuple(rconfig.active_seeds), points=rconfig.grid_points,
+                           ipopt_starts=2 if quick else 4, de_maxiter=1000 if quick else 3000,
+                           de_tol=1e-6 if quick else 1e-8, de_popsize=10 if quick else 15,
+                           design=rconfig.design, jobs=1 if quick else 2)
+    return __name__, config, Path(out_dir) / "data" / "nlp_vs_de"
+
+
 def reproduce_section(ctx) -> None:
     """``ankle-design reproduce``'s "nlp_vs_de": the study at the reproduce grid and seeds
     (fewer with --quick), records under data/nlp_vs_de/, tables/nlp_vs_de.tex, figures/designs."""
     from . import figures
 
-    quick = ctx.config.quick
-    config = CompareConfig(seeds=tuple(ctx.config.active_seeds), points=ctx.config.grid_points,
-                           ipopt_starts=2 if quick else 4, de_maxiter=1000 if quick else 3000,
-                           de_tol=1e-6 if quick else 1e-8, de_popsize=10 if quick else 15,
-                           design=ctx.config.design, jobs=1 if quick else 2)
-    data_dir = ctx.data_path("nlp_vs_de/records").parent
-    outcome = run_study(config, data_dir)
+    config, data_dir = reproduce_study(ctx.config, ctx.out_dir)[1:]
+    data_dir.mkdir(parents=True, exist_ok=True)
+    outcome = ctx.prefetched(__name__) or run_study(config, data_dir)
     records = outcome.records
     summary = aggregate(records, config)
     ctx.paragraph(f"{_scale_note(config).capitalize()}. Findings:")

@@ -150,6 +150,19 @@ class SectionContext:
     def _claim(self, kind: str, name: str) -> None:
         claim_name(self.shared, kind, name)
 
+    def prefetched(self, study: str):
+        """The :class:`studies.engine.Outcome` of ``study`` (its module's name) when
+        :func:`reproduce` started it ahead on the shared pool (:data:`PREFETCH`), once it is
+        done; None when it did not (the section runs the study itself)."""
+        entry = self.shared.get(("prefetch", study))
+        if entry is None:
+            return None
+        batch, index = entry
+        outcome = batch.result()[index]
+        if isinstance(outcome, BaseException):
+            raise outcome
+        return outcome
+
     # -- outputs
     def paragraph(self, text: str) -> None:
         """A plain-text paragraph at the top of the section in the report."""
@@ -526,6 +539,70 @@ SECTIONS: list[Section] = [
 ]
 
 
+#: Sections whose studies (on :mod:`studies.engine`) :func:`reproduce` starts ahead, all on
+#: one pool of worker processes, their cases balanced together, while the other sections run
+#: in this process: section name -> ``"module:function"`` giving ``(study module, config,
+#: records directory)`` for a ReproduceConfig and an output directory (the section itself
+#: then reads the outcome, :meth:`SectionContext.prefetched`). Only when every such study
+#: runs on more than one process (not under --quick); the records are the same either way.
+PREFETCH = {"nlp_vs_de": "studies.compare:reproduce_study",
+            "robustness": "studies.robustness:reproduce_study"}
+
+
+class _Prefetch:
+    """The heavy sections' studies, submitted at once to one executor."""
+
+    def __init__(self, batch, sections):
+        self.batch = batch
+        self.sections = list(sections)
+        self.t0 = time.perf_counter()
+        self.wall_time_s = None
+        self._outcomes = None
+        self._error = None
+
+    def result(self) -> list:
+        if self._outcomes is None and self._error is None:
+            try:
+                self._outcomes = self.batch.outcomes()
+            except BaseException as exc:  # every section that waits for it fails with it
+                self._error = exc
+            self.wall_time_s = time.perf_counter() - self.t0
+        if self._error is not None:
+            raise self._error
+        return self._outcomes
+
+
+def start_prefetch(names: Sequence[str], config: ReproduceConfig, out_dir: Path, shared: dict) -> _Prefetch | None:
+    """Submit the studies of the sections ``names`` that are in :data:`PREFETCH`, on one
+    executor, and note them in ``shared`` for :meth:`SectionContext.prefetched`; None when
+    there are none or any of them would run in one process."""
+    from . import engine
+
+    studies, sections = [], []
+    for name in names:
+        if name not in PREFETCH:
+            continue
+        module, _, attr = PREFETCH[name].partition(":")
+        try:
+            studies.append(getattr(importlib.import_module(module), attr)(config, out_dir))
+        except Exception:  # the section itself will run it, and fail there with the error
+            return None
+        sections.append(name)
+    if not studies:
+        return None
+    executors = {s[1].executor for s in studies}
+    if len(executors) != 1 or next(iter(executors)).kind == "serial":
+        return None
+    for _, _, data_dir in studies:
+        Path(data_dir).mkdir(parents=True, exist_ok=True)
+    executor = next(iter(executors))
+    prefetch = _Prefetch(engine.submit_many(studies, executor), sections)
+    prefetch.executor = executor.describe()
+    for index, (study, _, _) in enumerate(studies):
+        shared[("prefetch", study)] = (prefetch, index)
+    return prefetch
+
+
 def register_section(name: str, title: str, fn: Callable | str, *, after: str | None = None,
                      replace: bool = False) -> Section:
     """Add a section to :data:`SECTIONS` (at the end, or after the named one).
@@ -718,17 +795,31 @@ def reproduce(config: ReproduceConfig, *, only: Sequence[str] | None = None,
     start = time.perf_counter()
     records, reused = [], set()
     key, code = config_key(config), code_version()
-    bar = tqdm(sections, desc="reproduce", unit="section", disable=not progress, file=sys.stderr)
-    for section in bar:
-        bar.set_postfix_str(section.name)
+    done: dict[str, dict] = {}
+    todo = []
+    for section in sections:
         previous = load_record(record_path(out_dir, section.name)) if resume else None
         if resume and reusable(previous, key, code, out_dir) is None:
             _claim_outputs(previous, shared)
-            records.append(previous)
+            done[section.name] = previous
             reused.add(section.name)
         else:
-            records.append(run_section(section, config, out_dir, shared))
-    bar.close()
+            todo.append(section)
+    # the heavy sections' studies start now, on the worker processes, and those sections run
+    # last, so this process makes the others' figures and tables meanwhile
+    prefetch = start_prefetch([s.name for s in todo], config, out_dir, shared)
+    if prefetch is not None:
+        todo.sort(key=lambda s: s.name in PREFETCH)
+    bar = tqdm(todo, desc="reproduce", unit="section", disable=not progress, file=sys.stderr)
+    try:
+        for section in bar:
+            bar.set_postfix_str(section.name)
+            done[section.name] = run_section(section, config, out_dir, shared)
+    finally:
+        bar.close()
+        if prefetch is not None:
+            prefetch.batch.cancel()  # nothing left to wait for, or an interruption
+    records = [done[s.name] for s in sections]
     opening = _scorecard_record(records, out_dir, pending)
     design = config.design
     preface = [
@@ -752,6 +843,9 @@ def reproduce(config: ReproduceConfig, *, only: Sequence[str] | None = None,
                         *([status.pdf] if status.pdf else []), "summary.json",
                         *(f"{RECORDS_DIR}/{r['section']}.json" for r in records)]
     summary["report"] = {"tex": "report.tex", **status.as_dict()}
+    if prefetch is not None:  # those sections' own wall times are only their tables and figures
+        summary["prefetch"] = {"sections": prefetch.sections, "executor": prefetch.executor,
+                               "wall_time_s": prefetch.wall_time_s}
     if not status.ok:
         summary["status"] = "failed"
     write_summary(out_dir / "summary.json", summary)
@@ -826,6 +920,10 @@ def execute(args, config: ReproduceConfig) -> int:
     for name, sec in summary["sections"].items():
         line = f"  {name:<14} {sec['status']:<7} {sec['wall_time_s']:6.2f} s" + (" (reused)" if sec["reused"] else "")
         print(line + (f"  {sec['error']}" if sec["error"] else ""))
+    pre = summary.get("prefetch")
+    if pre and pre.get("wall_time_s") is not None:
+        print(f"  the studies of {', '.join(pre['sections'])} ran on {pre['executor']} alongside the other "
+              f"sections, {pre['wall_time_s']:.1f} s from the start")
     if card:
         print(f"  paper's numbers reproduced: {card['reproduced']} of {card['rows']} "
               f"(tables/scorecard.tex)")

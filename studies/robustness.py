@@ -221,16 +221,15 @@ def _variant(config: RobustnessConfig, name: str) -> Variant:
 
 def solve_case(case: Case, config: RobustnessConfig, cache: dict) -> dict:
     """One start (NLP) or one seed (DE); the solver's DesignResult, JSON-ready. The NLP is
-    built once per structure and process (``cache``) and re-solved with the variant's
-    parameters."""
+    built once per structure and process (``cache``, from the process's solvers that compare
+    uses too) and re-solved with the variant's parameters."""
     problem = _variant(config, case.variant).problem(case.objective)
     if case.solver in NLP_SOLVERS:
-        from solvers.exchange import ExchangeDesignSolver
-        from solvers.ipopt import IpoptDesignSolver
+        from .compare import process_solvers
 
         slot = (case.solver, problem.structure_key())
-        if slot not in cache:
-            cache[slot] = (IpoptDesignSolver if case.solver == "ipopt" else ExchangeDesignSolver)(problem)
+        if slot not in cache:  # the process's solvers, shared with compare (one build for both)
+            cache[slot] = process_solvers().get(problem, exchange=case.solver == "ipopt-exchange")
         result = cache[slot].solve(np.asarray(case.x0_mm), config=problem, design=config.design,
                                    seed=case.seed)
     else:
@@ -244,6 +243,22 @@ def solve_case(case: Case, config: RobustnessConfig, cache: dict) -> dict:
                                        maxiter=config.de_maxiter, tol=config.de_tol)
     d = result.to_dict()
     return {k: d[k] for k in RESULT_FIELDS}
+
+
+#: Rough seconds per case (one start of the NLP, one DE seed at 1000 generations, 360 angles),
+#: measured on the 2-core machine; only the order in which the engine hands cases out depends
+#: on them (longest first), never a record.
+CASE_COST_S = {"ipopt": 0.5, "ipopt-exchange": 0.1, "de": 1.6, "de-paper-printed": 0.3,
+               "de-paper-intended": 0.1}
+
+
+def case_cost(case: Case, config: RobustnessConfig) -> float:
+    """The engine's estimate of a case's seconds (:data:`CASE_COST_S`), for the order of the work."""
+    points = _variant(config, case.variant).points
+    scale = points / 360
+    if case.solver not in NLP_SOLVERS:
+        scale *= min(config.de_maxiter, 1000) / 1000
+    return CASE_COST_S.get(case.solver, 1.0) * scale
 
 
 # --- records -> report (pure) ----------------------------------------------------------------------
@@ -566,18 +581,25 @@ def run_study(config: RobustnessConfig, out_dir, progress: bool = False) -> engi
 
 # --- the reproduce section -------------------------------------------------------------------------
 
+def reproduce_study(rconfig, out_dir) -> tuple[str, RobustnessConfig, Path]:
+    """The study ``ankle-design reproduce``'s "robustness" runs: (module, its config, its
+    directory), at the reproduce grid (fewer starts and seeds with --quick)."""
+    quick = rconfig.quick
+    config = RobustnessConfig(starts=4 if quick else 20, de_starts=1 if quick else 3,
+                              solvers=("ipopt", "ipopt-exchange", "de"),
+                              variants=(Variant(points=rconfig.grid_points),),
+                              de_maxiter=300 if quick else 1000, de_popsize=8 if quick else 15,
+                              design=rconfig.design, jobs=1 if quick else 2)
+    return __name__, config, Path(out_dir) / "data" / "robustness"
+
+
 def reproduce_section(ctx) -> None:
     """``ankle-design reproduce``'s "robustness": every objective, IPOPT and its exchange
     form from K Sobol starts and DE from a few seeds, at the reproduce grid (fewer with
     --quick); records under data/robustness/."""
-    quick = ctx.config.quick
-    config = RobustnessConfig(starts=4 if quick else 20, de_starts=1 if quick else 3,
-                              solvers=("ipopt", "ipopt-exchange", "de"),
-                              variants=(Variant(points=ctx.config.grid_points),),
-                              de_maxiter=300 if quick else 1000, de_popsize=8 if quick else 15,
-                              design=ctx.config.design, jobs=1 if quick else 2)
-    data_dir = ctx.data_path("robustness/records").parent
-    outcome = run_study(config, data_dir)
+    config, data_dir = reproduce_study(ctx.config, ctx.out_dir)[1:]
+    data_dir.mkdir(parents=True, exist_ok=True)
+    outcome = ctx.prefetched(__name__) or run_study(config, data_dir)
     records = outcome.records
     summary = aggregate(records, config)
     ctx.bullets(summary["findings"])
