@@ -239,12 +239,18 @@ def _volatile(key: str) -> bool:
 
 def comparable(record: dict) -> dict:
     """The record without the fields that differ between runs of the same case: its times
-    (every ``*_time_s``, the record's and the result's), the versions and the worker's
-    process id."""
+    (every ``*_time_s``, the record's, the result's and those nested in it, such as a
+    solver's ``extra``), the versions and the worker's process id."""
     out = {k: v for k, v in record.items() if not _volatile(k)}
     if isinstance(out.get("result"), dict):
-        out["result"] = {k: v for k, v in out["result"].items() if not _volatile(k)}
+        out["result"] = _without_times(out["result"])
     return out
+
+
+def _without_times(value):
+    if isinstance(value, dict):
+        return {k: _without_times(v) for k, v in value.items() if not _volatile(k)}
+    return value
 
 
 def _complete(partial: dict, study: str, config, settings: str, code: str) -> dict:
