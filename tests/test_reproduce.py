@@ -3,6 +3,7 @@ written and non-empty, report.tex inputs every table and figure and compiles, th
 numbers in summary.json are the model's, a failed section is reported and not hidden."""
 from __future__ import annotations
 
+import dataclasses
 import json
 import re
 import shutil
@@ -153,6 +154,51 @@ def test_a_failing_section_is_reported_not_raised(tmp_path, monkeypatch, capsys)
     assert record["status"] == "failed" and "deliberate failure" in record["traceback"]
     assert "This section failed" in (tmp_path / "report.tex").read_text()
     assert "deliberate failure" in capsys.readouterr().out
+
+
+#: A tiny study on 2 processes, for the prefetch test (reproduce's own are minutes long).
+def tiny_study(rconfig, out_dir):
+    from pathlib import Path
+
+    from studies.robustness import RobustnessConfig, Variant
+
+    config = RobustnessConfig(objectives=("compact",), solvers=("ipopt", "de"), starts=3, de_starts=2,
+                              de_maxiter=60, de_popsize=6, de_tol=1e-4, variants=(Variant(points=36),), jobs=2)
+    return "studies.robustness", config, Path(out_dir) / "data" / "tiny"
+
+
+def tiny_section(ctx):
+    from studies import engine
+
+    study, config, data_dir = tiny_study(ctx.config, ctx.out_dir)
+    outcome = ctx.prefetched(study) or engine.run(study, config, data_dir)
+    ctx.summary.update({"ran": outcome.ran, "reused": outcome.reused,
+                        "results": [engine.comparable(r) for r in outcome.records]})
+
+
+def test_prefetched_studies_give_the_sections_the_same_outcome(tmp_path, monkeypatch):
+    """A section in PREFETCH has its study started ahead on the pool while the other
+    sections run, runs last, and gets the outcome it would have made itself; the report
+    keeps the plan's order."""
+    from studies import engine
+
+    monkeypatch.setattr(reproduce, "SECTIONS", list(reproduce.SECTIONS))
+    reproduce.register_section("tiny", "A tiny study", tiny_section, after="kinematics")
+    monkeypatch.setattr(reproduce, "PREFETCH", {"tiny": f"{__name__}:tiny_study"})
+    config = ReproduceConfig(out_dir=str(tmp_path / "pre"), quick=True, compile_pdf=False)
+    summary = reproduce.reproduce(config, only=["kinematics", "tiny", "prototype"], progress=False)
+    assert summary["status"] == "ok" and list(summary["sections"]) == ["kinematics", "tiny", "prototype"]
+    assert summary["prefetch"]["sections"] == ["tiny"] and summary["prefetch"]["wall_time_s"] > 0
+    study, tiny, _ = tiny_study(config, tmp_path)
+    alone = engine.run(study, dataclasses.replace(tiny, jobs=1), tmp_path / "alone")
+    got = summary["headline"]["tiny"]
+    assert got["ran"] == len(alone.records) and got["reused"] == 0
+    strip = lambda recs: [{k: v for k, v in r.items() if k != "config"} for r in recs]  # noqa: E731 (jobs)
+    assert strip(got["results"]) == strip(json.loads(json.dumps([engine.comparable(r) for r in alone.records])))
+    monkeypatch.setattr(reproduce, "PREFETCH", {})  # without it: the section runs the study itself
+    again = reproduce.reproduce(dataclasses.replace(config, out_dir=str(tmp_path / "plain")), only=["tiny"],
+                                progress=False)
+    assert "prefetch" not in again and strip(again["headline"]["tiny"]["results"]) == strip(got["results"])
 
 
 def test_register_section_rules(monkeypatch):
