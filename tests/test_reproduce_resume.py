@@ -74,7 +74,9 @@ def test_sigkill_part_way_then_rerun_completes_and_reuses_the_finished_sections(
         # of its own: every earlier section is done, the last one is half done
         while time.monotonic() < deadline and proc.poll() is None:
             done = set(records(out))
-            if set(before_last) <= done and inner.is_dir() and any(inner.glob("*.json")):
+            # a finished record, not the atomic writer's ".name.partial-*.json" of one
+            if set(before_last) <= done and inner.is_dir() and any(
+                    not p.name.startswith(".") for p in inner.glob("*.json")):
                 break
             time.sleep(0.05)
         assert proc.poll() is None, "the run ended before it could be killed"

@@ -194,6 +194,11 @@ def strip_times(rows):
     return [{k: v for k, v in r.items() if "wall_time" not in k} for r in rows]
 
 
+def finished(records) -> int:
+    """Finished records, not the atomic writer's ".name.partial-*.json" of one."""
+    return sum(not p.name.startswith(".") for p in records.glob("*.json"))
+
+
 def test_sigkill_part_way_then_resume_gives_the_uninterrupted_summary(tmp_path):
     argv = [sys.executable, "-m", "studies.cli", *ARGS, "--starts", "40", "--jobs", "1"]
     total = 2 * 2 * 40
@@ -204,7 +209,7 @@ def test_sigkill_part_way_then_resume_gives_the_uninterrupted_summary(tmp_path):
     deadline = time.monotonic() + 120
     try:
         while time.monotonic() < deadline and proc.poll() is None:
-            if records.is_dir() and len(list(records.glob("*.json"))) >= total // 4:
+            if records.is_dir() and finished(records) >= total // 4:
                 break
             time.sleep(0.02)
         assert proc.poll() is None, "the study ended before it could be killed"
@@ -213,7 +218,7 @@ def test_sigkill_part_way_then_resume_gives_the_uninterrupted_summary(tmp_path):
     finally:
         if proc.poll() is None:
             proc.kill()
-    done = len(list(records.glob("*.json")))
+    done = finished(records)
     assert total // 4 <= done < total and not (killed_dir / "summary.json").exists()
     resumed = subprocess.run([*argv, "--out", str(killed_dir)], capture_output=True, text=True, timeout=300)
     clean = subprocess.run([*argv, "--out", str(clean_dir)], capture_output=True, text=True, timeout=300)
