@@ -172,21 +172,22 @@ def plan(config: CompareConfig) -> list[Case]:
 # --- run: one case on the study engine ----------------------------------------------------------------
 
 class _Solvers:
-    """IPOPT solvers built once per problem structure, within one process."""
+    """NLP solvers (solvers.registry's names) built once per problem structure, within one
+    process."""
 
     def __init__(self):
         self._built, self.build_time_s = {}, {}
 
-    def get(self, problem: ProblemConfig, exchange: bool = False):
-        from solvers.exchange import ExchangeDesignSolver
-        from solvers.ipopt import IpoptDesignSolver
+    def get(self, problem: ProblemConfig, exchange: bool = False, name: str | None = None):
+        from solvers.registry import build_solver
 
+        name = name or (SOLVER_EXCHANGE if exchange else SOLVER_IPOPT)
         key = problem.structure_key()
-        slot = (key, exchange)
+        slot = (key, name)
         if slot not in self._built:
-            solver = (ExchangeDesignSolver if exchange else IpoptDesignSolver)(problem)
+            solver = build_solver(name, problem)
             self._built[slot] = solver
-            if not exchange:
+            if name == SOLVER_IPOPT:
                 self.build_time_s[key] = solver.build_time_s
         return self._built[slot]
 

@@ -1,7 +1,7 @@
 """`ankle-design robustness`: how reliably does each solver find a verified optimum?
 
 For every objective x solver x problem variant x start generator, K cases: the NLP solvers
-(``ipopt``, ``ipopt-exchange``) from K generated starts (:func:`solvers.starts.generated_starts`:
+(``ipopt``, ``sqp``, ``ipopt-exchange``, ``sqp-exchange``) from K generated starts (:func:`solvers.starts.generated_starts`:
 Sobol points in the length box by default, uniform points, perturbations of the paper's
 design, or linkages that are not crank-rockers), DE (``de``) and, for the ``paper``
 objective, the paper's DE in both readings (``de-paper-printed``, ``de-paper-intended``)
@@ -38,6 +38,7 @@ import numpy as np
 
 from formulation.design import Design
 from formulation.problem import OBJECTIVE_UNITS, OBJECTIVES, ProblemConfig
+from solvers.registry import NLP_SOLVERS  # ipopt, sqp, ipopt-exchange, sqp-exchange (lazy imports)
 
 from . import engine
 from .atomic import write_text
@@ -45,7 +46,6 @@ from .provenance import settings_digest
 from .report import jsonable
 from .validate import finite_float, prepare_out_dir
 
-NLP_SOLVERS = ("ipopt", "ipopt-exchange")
 PAPER_SOLVERS = ("de-paper-printed", "de-paper-intended")
 SOLVERS = (*NLP_SOLVERS, "de", *PAPER_SOLVERS)
 GENERATORS = ("sobol", "uniform", "paper-perturbed", "non-crank-rocker")
@@ -229,7 +229,7 @@ def solve_case(case: Case, config: RobustnessConfig, cache: dict) -> dict:
 
         slot = (case.solver, problem.structure_key())
         if slot not in cache:  # the process's solvers, shared with compare (one build for both)
-            cache[slot] = process_solvers().get(problem, exchange=case.solver == "ipopt-exchange")
+            cache[slot] = process_solvers().get(problem, name=case.solver)
         result = cache[slot].solve(np.asarray(case.x0_mm), config=problem, design=config.design,
                                    seed=case.seed)
     else:
@@ -248,7 +248,7 @@ def solve_case(case: Case, config: RobustnessConfig, cache: dict) -> dict:
 #: Rough seconds per case (one start of the NLP, one DE seed at 1000 generations, 360 angles),
 #: measured on the 2-core machine; only the order in which the engine hands cases out depends
 #: on them (longest first), never a record.
-CASE_COST_S = {"ipopt": 0.5, "ipopt-exchange": 0.1, "de": 1.6, "de-paper-printed": 0.3,
+CASE_COST_S = {"ipopt": 0.05, "sqp": 0.02, "ipopt-exchange": 0.02, "sqp-exchange": 0.01, "de": 1.6, "de-paper-printed": 0.3,
                "de-paper-intended": 0.1}
 
 
@@ -586,7 +586,7 @@ def reproduce_study(rconfig, out_dir) -> tuple[str, RobustnessConfig, Path]:
     directory), at the reproduce grid (fewer starts and seeds with --quick)."""
     quick = rconfig.quick
     config = RobustnessConfig(starts=4 if quick else 20, de_starts=1 if quick else 3,
-                              solvers=("ipopt", "ipopt-exchange", "de"),
+                              solvers=(*NLP_SOLVERS, "de"),
                               variants=(Variant(points=rconfig.grid_points),),
                               de_maxiter=300 if quick else 1000, de_popsize=8 if quick else 15,
                               design=rconfig.design, jobs=1 if quick else 2)
@@ -594,8 +594,8 @@ def reproduce_study(rconfig, out_dir) -> tuple[str, RobustnessConfig, Path]:
 
 
 def reproduce_section(ctx) -> None:
-    """``ankle-design reproduce``'s "robustness": every objective, IPOPT and its exchange
-    form from K Sobol starts and DE from a few seeds, at the reproduce grid (fewer with
+    """``ankle-design reproduce``'s "robustness": every objective, the four NLP solvers
+    (IPOPT, SQP and their exchange forms) from K Sobol starts and DE from a few seeds, at the reproduce grid (fewer with
     --quick); records under data/robustness/."""
     config, data_dir = reproduce_study(ctx.config, ctx.out_dir)[1:]
     data_dir.mkdir(parents=True, exist_ok=True)
