@@ -57,8 +57,10 @@ EPIGRAPH_OBJECTIVES = ("transmission", "torque")
 LENGTH_SCALE_M = 0.1
 LINKS = ("ground", "crank", "coupler", "rocker")
 # The crank grid of the NLP: at most 3600 angles (0.1 deg steps), the largest grid benchmarked
-# (BENCHMARKS.md: build 12 s; measured here ~0.9 GB to build, 2.6 ms and 0.24 MB per point;
-# IPOPT 2.5-3.7 s per start). Finer grids add nothing the 0.01 deg verification does not check.
+# (BENCHMARKS.md, "Speed: growth with the grid size": build 0.16 s and 190 MB resident for the
+# structured NLP, IPOPT about 0.45 s and SQP 33 ms per start; the whole-graph autodiff build,
+# the reference, 9-12 s and ~0.9 GB). Finer grids add nothing the 0.01 deg verification does
+# not check.
 MAX_POINTS = 3600
 MAX_LENGTH_MM = 1000.0 * MAX_LINK_LENGTH_M
 
@@ -84,7 +86,7 @@ class ProblemConfig:
     range and 100-300 mm bounds, the usual 30-150 deg transmission-angle limits.
 
     Valid: ``points`` a whole number in 8..``MAX_POINTS`` (3600, the largest benchmarked
-    grid: about 12 s and 0.9 GB to build the NLP); ``lower_mm`` < ``upper_mm`` in
+    grid: about 0.2 s and 0.2 GB to build the NLP); ``lower_mm`` < ``upper_mm`` in
     (0, 2000] mm (the 2 m link maximum of formulation.design); ``grashof_margin_mm`` in
     [0, 2000]; ``ground_mm`` inside the box.
     """
@@ -114,7 +116,7 @@ class ProblemConfig:
         if (isinstance(self.points, bool) or not isinstance(self.points, (int, np.integer))
                 or not 8 <= self.points <= MAX_POINTS):
             raise DesignError(f"{o}.points = {self.points!r}: expected a whole number in 8..{MAX_POINTS} "
-                              "(the NLP grid; 3600 takes about 12 s and 0.9 GB to build)")
+                              "(the NLP grid; 3600 takes about 0.2 s and 0.2 GB to build)")
         _number(o, "lower_mm", self.lower_mm, 0, MAX_LENGTH_MM, lo_open=True)
         _number(o, "upper_mm", self.upper_mm, 0, MAX_LENGTH_MM, lo_open=True)
         if self.upper_mm <= self.lower_mm:

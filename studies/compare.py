@@ -76,7 +76,7 @@ class CompareConfig:
     """Settings of the comparison; units in the names. Validated on construction.
 
     Valid: 1..``MAX_SEEDS`` (100) distinct ``seeds`` in 0..2**32 - 1; ``points`` in 8..3600
-    (formulation.problem.MAX_POINTS, the NLP grid: about 12 s and 0.9 GB to build);
+    (formulation.problem.MAX_POINTS, the NLP grid: about 0.2 s and 0.2 GB to build);
     ``ipopt_starts`` in 1..100; ``de_maxiter`` in 1..100 000; ``de_popsize`` in 5..100;
     ``de_tol`` in [0, 1]. Each count is bounded, not their product: the run grows with
     seeds x objectives x starts x points (README, "Limits"). ``design`` is the device (the

@@ -32,7 +32,7 @@ class OptimizeConfig:
     """What `optimize` solves and how.
 
     Valid: ``seed`` in 0..2**32 - 1, ``starts`` in 1..``MAX_STARTS`` (100; at the largest NLP
-    grid, 3600 points, about 6 min of IPOPT); ``problem`` and ``design`` validate their own
+    grid, 3600 points, about 1 min of IPOPT); ``problem`` and ``design`` validate their own
     fields (ProblemConfig.points <= 3600, the physical ranges of formulation.design).
     """
 
@@ -81,8 +81,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     arg("--target-range-deg", type=finite_float, default=None,
         help=f"rocker swing, degrees, in (0, 180] (default: {c.target_range_deg:g})")
     arg("--points", type=int, default=None,
-        help=f"crank-grid points of the NLP, 8..{MAX_POINTS} (at the maximum about 12 s and 0.9 GB "
-        f"to build, 3-4 s per IPOPT start) (default: {c.points})")
+        help=f"crank-grid points of the NLP, 8..{MAX_POINTS} (at the maximum about 0.2 s and 0.2 GB "
+        f"to build, about 0.5 s per IPOPT start) (default: {c.points})")
     arg("--seed", type=int, default=None,
         help=f"seed of the start generator / DE, 0..{MAX_SEED} (default: {o.seed})")
     arg("--starts", type=int, default=None,

@@ -17,9 +17,9 @@ formulation.problem). Measured on the project's 2-core machine (README, "Limits"
 * ``analyze --points`` <= :data:`MAX_ANALYZE_POINTS` (360 000, 0.001 deg steps):
   about 2 s and 0.3 GB with ``--json`` (which prints 20 MB);
 * NLP grids (``optimize --points``, ``compare --points``, ``reproduce --points``) <=
-  formulation.problem.MAX_POINTS (3600): about 12 s and 0.9 GB to build, 2.5-3.7 s per
+  formulation.problem.MAX_POINTS (3600): about 0.2 s and 0.2 GB to build, about 0.5 s per
   IPOPT start;
-* IPOPT starts <= :data:`MAX_STARTS` (100): at 3600 points about 6 min of IPOPT;
+* IPOPT starts <= :data:`MAX_STARTS` (100): at 3600 points about 1 min of IPOPT;
 * seeds (``compare --seeds``, the seeds lists of the study configs) at most
   :data:`MAX_SEEDS` (100) of them, each in 0..:data:`MAX_SEED` (2**32 - 1, numpy's legacy
   seed range, so a seed means the same to every generator).
