@@ -96,9 +96,11 @@ def verify(lengths_mm, config: ProblemConfig, design: Design | None = None,
     found = _refined(r, p, config, _fine_points(step_deg)) if method == "refine" else None
     if found is None:
         theta2 = fine_grid(step_deg)
-        with np.errstate(invalid="ignore"):
+        # a design at the Grashof limit divides by sin(theta3 - theta4) = 0: reported as a
+        # violation (inf/NaN rows), not as numpy's warning
+        with np.errstate(invalid="ignore", divide="ignore"):
             rows = evaluate_rows(r, p, config, theta2)
-        fun = float(objective_value(r, p, config.objective, theta2))
+            fun = float(objective_value(r, p, config.objective, theta2))
     else:
         rows, fun = found
     worst, worst_group = 0.0, None
