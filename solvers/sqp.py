@@ -69,13 +69,15 @@ class SqpDesignSolver(IpoptDesignSolver):
     def _build(self):
         super()._build()  # the oracle, IPOPT (the fall-back), the presolve; then the SQP
         self._sqp = self._new_sqp()  # made here too, so bad options fail at build time
+        self._sqp_untouched = True
 
     def _new_sqp(self):
         """A fresh ``sqpmethod`` on the built Functions (about 1 ms). qpOASES hot-starts
         each QP from the last one it solved, also across solves, so a reused SQP's answer
         depends (in its last digits, and sometimes by an iteration) on which starts came
-        before it; each solve gets its own, and a case gives the same record whichever
-        cases a worker ran before it."""
+        before it; each solve gets one that has not solved a QP yet (a presolved start that
+        already meets the KKT conditions solves none, and keeps it), and a case gives the
+        same record whichever cases a worker ran before it."""
         with c_stdout_silenced():
             return ca.nlpsol("ankle_design_sqp", "sqpmethod", self._solver_nlp,
                              {**self.sqp_options, **self.oracle.options("sqpmethod")})
@@ -91,9 +93,11 @@ class SqpDesignSolver(IpoptDesignSolver):
         if lam is None and self._presolve is not None:
             args, lam, presolved = self._presolved(args, p, config)
         sqp_args = {**args, **(lam or {})}
-        self._sqp = self._new_sqp()
+        if not self._sqp_untouched:
+            self._sqp = self._new_sqp()
         with c_stdout_silenced():
             run = self._run(self._sqp, sqp_args)
+        self._sqp_untouched = int(run["stats"].get("n_call_QP", 1)) == 0
         if presolved:  # nlpsol_time_s: every nlpsol call of this solve, the presolve's included
             run["wall"] += presolved["nlpsol_time_s"]
         fast = {"fast_path": "sqp", "sqp_status": run["stats"].get("return_status", "evaluation_error"),

@@ -123,3 +123,19 @@ def test_a_solve_does_not_depend_on_the_solves_before_it(name):
     fresh = build_solver(name, config).solve(a)
     for r in (again, fresh):
         assert r.x == first.x and r.fun == first.fun and r.nit == first.nit
+
+
+def test_an_sqp_that_solved_qps_is_not_used_again():
+    """The full-grid SQP is kept only while it has solved no QP (a presolved start that
+    meets the KKT conditions needs none). Cold SQPs solve QPs in every solve: a start
+    after another must give the bits a fresh solver gives."""
+    config = ProblemConfig(objective="torque", points=36)
+    a, b = crank_rocker_starts(2, config, seed=5)
+    solver = SqpDesignSolver(config, presolve=False)
+    first = solver.solve(a)
+    assert first.extra["sqp_iterations"] >= 1
+    solver.solve(b)
+    again = solver.solve(a)
+    fresh = SqpDesignSolver(config, presolve=False).solve(a)
+    for r in (again, fresh):
+        assert r.x == first.x and r.fun == first.fun and r.nit == first.nit
