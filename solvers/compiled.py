@@ -111,6 +111,19 @@ def compile_pieces(functions: dict) -> tuple[dict, Evaluation]:
     return _loaded[str(library)], Evaluation("compiled", library=str(library))
 
 
+def prepared_pieces(config, compile: bool = True) -> tuple:
+    """(built, functions, evaluation) for ``config``'s structure: the small pieces of
+    :func:`solvers.oracle.pieces`, and the Functions the solvers evaluate (compiled when
+    ``compile`` and a C compiler allow it, else the interpreted ones, with the reason)."""
+    from .oracle import pieces  # oracle imports nothing from here; kept one-way at import time
+
+    built = pieces(config)
+    if not compile:
+        return built, built["functions"], Evaluation("interpreted", reason="compile=False")
+    functions, evaluation = compile_pieces(built["functions"])
+    return built, functions, evaluation
+
+
 def _compile(code: str, cc: str, library: Path) -> None:
     library.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=library.parent, prefix=".build-") as tmp:

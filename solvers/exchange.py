@@ -25,13 +25,13 @@ from formulation.cycle import crank_grid
 from formulation.design import Design
 from formulation.problem import (EPIGRAPH_OBJECTIVES, LENGTH_SCALE_M, ROW_BOUNDS, ProblemConfig,
                                  design_rows, parameter_vector)
-from .compiled import Evaluation, compile_pieces
+from .compiled import prepared_pieces
 from .ipopt import (ACTIVE_TOLERANCE, DEFAULT_IPOPT_OPTIONS, WARM_START_OPTIONS, IpoptDesignSolver,
                     bounds_and_start, check_start, unverified_summary)
-from .oracle import GridOracle, GridRows, pieces
+from .oracle import GridOracle, GridRows
 from .quiet import c_stdout_silenced
 from .result import DesignResult, active_names
-from .sqp import SQP_OPTIONS
+from .sqp import SQP_OPTIONS, new_sqp
 from .verify import verify
 
 EXCHANGE_TOLERANCE = 1e-9  # a full-grid row violated by more than this gets its angle a slot
@@ -51,8 +51,12 @@ class ExchangeDesignSolver:
 
     def __init__(self, config: ProblemConfig | None = None, slots: int = 24,
                  max_rounds: int = 12, ipopt_options: dict | None = None, inner: str = "ipopt",
-                 compile: bool = True):
+                 compile: bool = True, prepared: tuple | None = None):
+        """``prepared``: the structure's (built, functions, evaluation) of
+        :func:`solvers.compiled.prepared_pieces` when the caller has them already (the
+        full-grid solvers' presolve), so they are not generated and looked up twice."""
         self.config = config or ProblemConfig()
+        self._prepared = prepared
         if isinstance(slots, bool) or not isinstance(slots, int) or slots < 4:
             raise ValueError(f"slots = {slots!r}: expected a whole number >= 4")
         if inner not in INNER_SOLVERS:
@@ -72,9 +76,7 @@ class ExchangeDesignSolver:
 
     def _build(self):
         c = self.config
-        built = pieces(c)
-        functions, self.evaluation = (compile_pieces(built["functions"]) if self.compile
-                                      else (built["functions"], Evaluation("interpreted", reason="compile=False")))
+        built, functions, self.evaluation = self._prepared or prepared_pieces(c, self.compile)
         oracle = GridOracle(c, functions, built, slots=self.slots)
         self.groups = built["angle_groups"]
         self._lbg, self._ubg = oracle.layout.lbg, oracle.layout.ubg
@@ -93,12 +95,9 @@ class ExchangeDesignSolver:
         self._row_ub = np.array([[ROW_BOUNDS[g][1]] for g in self.groups])
 
     def _new_sqp(self):
-        """A fresh ``sqpmethod`` for each solve: qpOASES hot-starts from the last QP it
-        solved, so a reused one makes a case's answer depend on the cases before it
-        (solvers.sqp); within one solve the rounds share it (one case, one history)."""
-        nlp, options = self._sqp_parts
-        with c_stdout_silenced():
-            return ca.nlpsol("ankle_design_exchange_sqp", "sqpmethod", nlp, options)
+        """A fresh :func:`solvers.sqp.new_sqp` for each solve (its QPs always run); within
+        one solve the rounds share it (one case, one history)."""
+        return new_sqp("ankle_design_exchange_sqp", *self._sqp_parts)
 
     def _grid_array(self, x, p) -> np.ndarray:
         return self._grid_rows.array(x, p)

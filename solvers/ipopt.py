@@ -34,8 +34,8 @@ from formulation.design import Design
 from formulation.problem import (EPIGRAPH_OBJECTIVES, LENGTH_SCALE_M, ProblemConfig, design_rows,
                                  epigraph_terms, model_at, parameter_vector, per_angle_rows,
                                  smooth_objective)
-from .compiled import Evaluation, compile_pieces
-from .oracle import GridOracle, GridRows, pieces, row_layout, symbols  # noqa: F401 (symbols: re-exported)
+from .compiled import Evaluation, prepared_pieces
+from .oracle import GridOracle, GridRows, row_layout, symbols  # noqa: F401 (symbols: re-exported)
 from .result import DesignResult, active_names
 from .verify import VERIFY_TOLERANCE, verify
 
@@ -188,9 +188,8 @@ class IpoptDesignSolver:
             self.evaluation = Evaluation("interpreted", reason="derivatives='autodiff'")
             self._solver_nlp, derivative_options = self._nlp, {}
         else:
-            built = pieces(c)
-            functions, self.evaluation = (compile_pieces(built["functions"]) if self.compile
-                                          else (built["functions"], Evaluation("interpreted", reason="compile=False")))
+            prepared = prepared_pieces(c, self.compile)
+            built, functions, self.evaluation = prepared
             self.oracle = GridOracle(c, functions, built)
             self._grid_rows = GridRows(functions, built["angle_groups"], c.points)
             self._nlp, self.rows = self.oracle.nlp, self.oracle.layout
@@ -203,8 +202,9 @@ class IpoptDesignSolver:
         if self.presolve:
             from .exchange import ExchangeDesignSolver  # exchange imports this module
 
+            # the same pieces: the structure is the same, only the grid is slots
             self._presolve = ExchangeDesignSolver(c, inner=self.presolve_inner, compile=self.compile,
-                                                  ipopt_options=self.options)
+                                                  ipopt_options=self.options, prepared=prepared)
 
     def _presolved(self, args, p, config):
         """(args, multipliers, info): the start moved to the constraint-exchange optimum, with

@@ -158,8 +158,10 @@ class GridOracle:
         self.nd = sum(c for _, c in built["design_groups"])
         lb = np.array([ROW_BOUNDS[g][0] for g in built["angle_groups"]])
         self._idle = ca.DM(np.where(np.isfinite(lb), 1.0, -1.0))  # strictly inside the bounds
-        self.nlp = self._assemble(built["functions"])["nlp"]
         self._solver_parts = self._assemble(functions or built["functions"])
+        # the differentiable NLP: the solver's own when it runs the interpreted pieces
+        interpreted = functions is None or functions is built["functions"]
+        self.nlp = self._solver_parts["nlp"] if interpreted else self._assemble(built["functions"])["nlp"]
 
     def _assemble(self, fn: dict) -> dict:
         n, m, nx = self.n, self.m, self.nx

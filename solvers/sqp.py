@@ -52,6 +52,15 @@ SQP_OPTIONS = {
 }
 
 
+def new_sqp(name: str, nlp, options: dict):
+    """A fresh ``sqpmethod`` (about 1 ms), qpOASES's banner kept off stdout. qpOASES
+    hot-starts each QP from the last one it solved, also across solves, so a reused SQP's
+    answer depends (in its last digits, and sometimes by an iteration) on the starts solved
+    before it: a case's record would depend on which cases its worker ran first."""
+    with c_stdout_silenced():
+        return ca.nlpsol(name, "sqpmethod", nlp, options)
+
+
 class SqpDesignSolver(IpoptDesignSolver):
     """``sqpmethod`` + qpOASES on the full-grid NLP, IPOPT as the fall-back; same ``solve``
     signature and result type as :class:`~solvers.ipopt.IpoptDesignSolver`."""
@@ -72,15 +81,11 @@ class SqpDesignSolver(IpoptDesignSolver):
         self._sqp_untouched = True
 
     def _new_sqp(self):
-        """A fresh ``sqpmethod`` on the built Functions (about 1 ms). qpOASES hot-starts
-        each QP from the last one it solved, also across solves, so a reused SQP's answer
-        depends (in its last digits, and sometimes by an iteration) on which starts came
-        before it; each solve gets one that has not solved a QP yet (a presolved start that
-        already meets the KKT conditions solves none, and keeps it), and a case gives the
-        same record whichever cases a worker ran before it."""
-        with c_stdout_silenced():
-            return ca.nlpsol("ankle_design_sqp", "sqpmethod", self._solver_nlp,
-                             {**self.sqp_options, **self.oracle.options("sqpmethod")})
+        """:func:`new_sqp` on the built Functions. Each solve gets one that has not solved
+        a QP yet (a presolved start that already meets the KKT conditions solves none, and
+        keeps it)."""
+        return new_sqp("ankle_design_sqp", self._solver_nlp,
+                       {**self.sqp_options, **self.oracle.options("sqpmethod")})
 
     def solve(self, x0_mm, config: ProblemConfig | None = None, design: Design | None = None,
               seed: int | None = None, warm_start: DesignResult | None = None) -> DesignResult:
