@@ -17,7 +17,7 @@ import sys
 import tempfile
 import time
 
-from bench_nlp import machine_info, write_sections
+from bench_nlp import _machine_line, machine_info, write_sections
 
 from studies import engine
 from studies.noop import NoopConfig
@@ -79,8 +79,7 @@ def main(argv=None) -> int:
            "start-up of the spawned processes and every record included (the LocalCluster is started before "
            "the timer). *Per case* is wall time / cases; *speed-up* is the serial per-case time over this "
            "row's, in the same run.", "",
-           f"Machine: {m['platform']}, {m['cpu']}, {m['cores']} cores; Python {m['python']}, CasADi "
-           f"{m['casadi']}, NumPy {m['numpy']}, SciPy {m['scipy']}; code {m['revision']}; run {m['date']}.", "",
+           _machine_line(m), "",
            "| executor | study | cases | verified | wall (s) | cases per s | per case (ms) | speed-up |",
            "|---|---|---:|---:|---:|---:|---:|---:|"]
     for r in rows:

@@ -13,7 +13,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from bench_nlp import _median, growth_exponent, machine_info, write_sections
+from bench_nlp import _machine_line, _median, growth_exponent, machine_info, write_sections
 
 from formulation.problem import ProblemConfig
 from solvers.exchange import ExchangeDesignSolver
@@ -47,9 +47,7 @@ def case(objective: str, points: int, starts: int, seed: int) -> dict:
 def markdown(rows, machine, command) -> str:
     out = [HEADING, "", f"`{command}`. Same starts for both solvers, serial; times are the "
            "median over the starts. *Agree* compares the best verified objective of each.", "",
-           f"Machine: {machine['platform']}, {machine['cpu']}, {machine['cores']} cores; Python "
-           f"{machine['python']}, CasADi {machine['casadi']}, NumPy {machine['numpy']}, SciPy "
-           f"{machine['scipy']}; code {machine['revision']}; run {machine['date']}.", "",
+           _machine_line(machine), "",
            "| objective | N | build full / exchange (s) | full NLP (ms) | exchange (ms) | speed-up | "
            "verified full / exchange | rounds (median) | slots used (max) | fallbacks | agree |",
            "|---|---:|---|---:|---:|---:|---|---:|---:|---:|---|"]

@@ -29,8 +29,7 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
-from bench_nlp import growth_exponent, machine_info, write_sections
+from bench_nlp import _machine_line, growth_exponent, machine_info, write_sections
 
 from formulation.design import Design
 from formulation.problem import OBJECTIVES, ProblemConfig
@@ -211,11 +210,6 @@ def startup_section(machine, command, repeat: int = 10) -> str:
         "", "Goal (issue 13): the whole process <= 0.8 s.", ""])
 
 
-def _machine_line(m: dict) -> str:
-    return (f"Machine: {m['cpu']}, {m['cores']} cores, {m['platform']}; Python {m['python']}, "
-            f"CasADi {m['casadi']}, numpy {m['numpy']}; revision {m['revision']}; {m['date']}.")
-
-
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--starts", type=int, default=20)
@@ -229,7 +223,6 @@ def main(argv=None) -> int:
     if args.quick:
         args.starts, args.reliability_starts, args.de_seeds, args.points = 3, 4, 1, [36, 72]
     machine = machine_info()
-    machine.setdefault("date", time.strftime("%Y-%m-%d"))
     command = "python benchmarks/bench_speed.py " + " ".join(argv if argv is not None else sys.argv[1:])
     n = 360 if not args.quick else 72
     sections = {}
