@@ -189,7 +189,12 @@ def per_angle_rows(r, p, theta2, objective: str, measure: str, t=None):
     ``r`` = (r1, r2, r3, r4) metres, ``p`` the parameter vector, ``theta2`` a numpy array
     or a CasADi scalar. The same code serves both backends.
     """
-    m = model_at(r, p, theta2)
+    return rows_from_model(model_at(r, p, theta2), p, objective, measure, t)
+
+
+def rows_from_model(m, p, objective: str, measure: str, t=None):
+    """:func:`per_angle_rows` from the model ``m`` of :func:`model_at` (so that one model
+    evaluation can serve rows and objective, solvers.verify)."""
     rows = {
         "transmission_min": m["gamma"] - _p(p, "gamma_min_rad"),
         "transmission_max": _p(p, "gamma_max_rad") - m["gamma"],
@@ -259,12 +264,17 @@ def objective_value(r, p, objective: str, theta2=None):
         return math.degrees(abs(math.pi - float(dead_centre_rocker_angles(*r)[1])))
     if objective == "compact":
         return 1000.0 * float(np.sum(r))
-    m = model_at(r, p, theta2)
+    if objective not in EPIGRAPH_OBJECTIVES:
+        raise ValueError(f"objective = {objective!r}: expected one of {OBJECTIVES}")
+    return minmax_objective(model_at(r, p, theta2), objective)
+
+
+def minmax_objective(m, objective: str, part=slice(None)) -> float:
+    """A min-max objective in its reporting unit from the model ``m`` of :func:`model_at`
+    on a grid, over the angles ``part`` of that grid."""
     if objective == "transmission":
-        return math.degrees(float(np.max(np.abs(m["gamma"] - np.pi / 2))))
-    if objective == "torque":
-        return float(np.max(np.abs(m["torque"])))
-    raise ValueError(f"objective = {objective!r}: expected one of {OBJECTIVES}")
+        return math.degrees(float(np.max(np.abs(np.atleast_1d(m["gamma"])[part] - np.pi / 2))))
+    return float(np.max(np.abs(np.atleast_1d(m["torque"])[part])))
 
 
 def smooth_objective(r, p, objective: str, t=None):

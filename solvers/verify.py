@@ -43,8 +43,8 @@ from formulation.design import MAX_LINK_LENGTH_M, Design, LinkLengths
 from formulation.grashof import GrashofClass, classify
 from formulation.kinematics import rocker_range, transmission_angle_extremes
 from formulation.problem import (EPIGRAPH_OBJECTIVES, LENGTH_SCALE_M, ROW_BOUNDS, ProblemConfig, design_rows,
-                                 evaluate_rows, max_violation, objective_value, parameter_vector,
-                                 per_angle_rows)
+                                 evaluate_rows, minmax_objective, model_at, objective_value,
+                                 parameter_vector, per_angle_rows, rows_from_model)
 
 FINE_STEP_DEG = 0.01
 VERIFY_TOLERANCE = 1e-4  # normalised rows: 1e-4 rad of gamma, 0.01 % of the stress limit
@@ -103,11 +103,7 @@ def verify(lengths_mm, config: ProblemConfig, design: Design | None = None,
             fun = float(objective_value(r, p, config.objective, theta2))
     else:
         rows, fun = found
-    worst, worst_group = 0.0, None
-    for g, v in rows.items():
-        one = max_violation({g: v})
-        if one > worst:
-            worst, worst_group = one, g
+    worst, worst_group = _worst_group(rows)
     # the length bounds, in the grashof rows' units (lengths / LENGTH_SCALE_M)
     lo, hi = config.lower_mm / 1000.0, config.upper_mm / 1000.0
     bounds = float(np.max(np.maximum(lo - r, r - hi))) / LENGTH_SCALE_M
@@ -126,6 +122,25 @@ def verify(lengths_mm, config: ProblemConfig, design: Design | None = None,
         grashof=cls.value,
         tolerance=tolerance,
     )
+
+
+def _worst_group(rows: dict) -> tuple:
+    """(largest violation, its group; None when none is violated), the values of
+    :func:`formulation.problem.max_violation` group by group: the largest of lb - min and
+    max - ub is the largest row's violation (subtraction is monotone in each row, also
+    when rounded); a NaN row counts as infinitely violated."""
+    worst, worst_group = 0.0, None
+    for g, v in rows.items():
+        lb, ub = ROW_BOUNDS[g]
+        v = np.asarray(v, dtype=float)
+        hi, lo = float(np.max(v)), float(np.min(v))
+        if math.isnan(hi):
+            one = math.inf
+        else:
+            one = max(lb - lo if math.isfinite(lb) else 0.0, hi - ub if math.isfinite(ub) else 0.0, 0.0)
+        if one > worst:
+            worst, worst_group = one, g
+    return worst, worst_group
 
 
 def _cells_around(peaks: np.ndarray) -> np.ndarray:
@@ -167,22 +182,21 @@ def _refined(r, p, config: ProblemConfig, n: int):
     if 4 * cells.size > m:
         return None
     fine_idx = (cells[:, None] * k + np.arange(1, k)).ravel()  # the cells' inner fine angles
+    nf = fine_idx.size
+    if epigraph:  # the objective's cells, with their ends, in the same model evaluation
+        ocells = _cells_around(peaks[-1])
+        fine_idx = np.concatenate((fine_idx, (ocells[:, None] * k + np.arange(k + 1)).ravel() % n))
     with np.errstate(invalid="ignore", divide="ignore"):
-        refined = per_angle_rows(r, p, fine_idx * step, "compact", config.singularity_measure)
+        m = model_at(r, p, fine_idx * step)
+        refined = rows_from_model(m, p, "compact", config.singularity_measure)
+        fun = minmax_objective(m, objective, slice(nf, None)) if epigraph else float(objective_value(r, p, objective))
+    if not math.isfinite(fun):
+        return None
     rows = {g: np.atleast_1d(np.asarray(v, dtype=float))
             for g, v in design_rows(r, p, config.fixes_ground).items()}
     for g in groups:
-        v = np.asarray(refined[g], dtype=float)
+        v = np.asarray(refined[g][:nf], dtype=float)
         if not np.all(np.isfinite(v)):
             return None
         rows[g] = np.concatenate((coarse[g], v))
-    if epigraph:
-        ocells = _cells_around(peaks[-1])
-        obj_idx = (ocells[:, None] * k + np.arange(k + 1)).ravel() % n  # with the cells' ends
-        with np.errstate(invalid="ignore", divide="ignore"):
-            fun = float(objective_value(r, p, objective, obj_idx * step))
-        if not math.isfinite(fun):
-            return None
-    else:
-        fun = float(objective_value(r, p, objective))
     return rows, fun

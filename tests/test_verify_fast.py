@@ -408,3 +408,22 @@ def test_active_names_equals_the_loop_on_model_rows(objective):
     constraints = {g: v.tolist() for g, v in rows.items()}
     assert active_names(constraints, 1e-6) == active_names_loop(constraints, 1e-6)
     assert "transmission_min[0]" in active_names(constraints, 1e-6)
+
+
+def _worst_group_loop(rows):
+    """verify's worst group as it was computed: max_violation group by group."""
+    from formulation.problem import max_violation
+    worst, group = 0.0, None
+    for g, v in rows.items():
+        one = max_violation({g: v})
+        if one > worst:
+            worst, group = one, g
+    return worst, group
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.dictionaries(st.sampled_from(sorted(ROW_BOUNDS)), st.lists(_values, min_size=1, max_size=40),
+                       max_size=len(ROW_BOUNDS)))
+def test_worst_group_equals_max_violation_group_by_group(rows):
+    fast = verify_module._worst_group({g: np.asarray(v) for g, v in rows.items()})
+    assert fast == _worst_group_loop(rows)
