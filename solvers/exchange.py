@@ -35,6 +35,7 @@ from .sqp import SQP_OPTIONS, new_sqp
 from .verify import verify
 
 EXCHANGE_TOLERANCE = 1e-9  # a full-grid row violated by more than this gets its angle a slot
+START_SAMPLE = 90  # grid angles (evenly spread, 4 deg at most) whose rows at the start pick the first slots
 INNER_SOLVERS = ("ipopt", "sqp")
 
 
@@ -91,6 +92,10 @@ class ExchangeDesignSolver:
         # every per-angle row (epigraph included) on the whole grid, in one call
         self._grid = crank_grid(c.points)
         self._grid_rows = GridRows(functions, self.groups, c.points)
+        # where the first slots and t come from: a sample of the grid (the start only seeds
+        # the slots; every round checks the whole grid)
+        sample = np.unique(np.linspace(0, c.points, min(c.points, START_SAMPLE), endpoint=False).astype(int))
+        self._start_rows = GridRows(functions, self.groups, c.points, sample)
         self._row_lb = np.array([[ROW_BOUNDS[g][0]] for g in self.groups])
         self._row_ub = np.array([[ROW_BOUNDS[g][1]] for g in self.groups])
 
@@ -136,8 +141,8 @@ class ExchangeDesignSolver:
         return run["sol"], run["stats"], self._sqp is not None, wall + run["wall"]
 
     def rounds(self, x, lbx, ubx, p, config: ProblemConfig, rows=None) -> dict:
-        """The exchange loop from the NLP point ``x`` (scaled, with t; ``rows`` its grid rows
-        if known) for the parameter vector ``p``: {status, converged, x, lam (the last round's
+        """The exchange loop from the NLP point ``x`` (scaled, with t; ``rows`` its rows on
+        the start sample, if known) for the parameter vector ``p``: {status, converged, x, lam (the last round's
         multipliers), chosen (grid indices of the used slots, in slot order), full (the last
         full-grid rows, {group: array}), rounds, settled, exhausted, nit, nfev, fallbacks,
         nlpsol_time}."""
@@ -145,10 +150,10 @@ class ExchangeDesignSolver:
         if self._sqp is not None:
             self._sqp = self._new_sqp()
         chosen: list[int] = [0, config.points // 2]  # theta2 = 0 and 180 deg: gamma's extremes
-        rows = self._grid_array(x, p) if rows is None else rows
-        for j in self._tightest_angles(rows):  # the tightest angle of each group at the start
-            if j not in chosen:
-                chosen.append(j)
+        rows = self._start_rows.array(x, p) if rows is None else rows
+        for j in self._start_rows.indices[self._tightest_angles(rows)]:  # each group's tightest sampled angle
+            if int(j) not in chosen:
+                chosen.append(int(j))
         chosen = chosen[: self.slots]
         state = {"status": "not_run", "converged": False, "x": x, "lam": None, "chosen": chosen,
                  "full": None, "rounds": 0, "settled": False, "exhausted": False, "nit": 0, "nfev": 0,
@@ -218,7 +223,7 @@ class ExchangeDesignSolver:
         p = parameter_vector(config, design)
         grid = self._grid
         x, lbx, ubx = bounds_and_start(config, x0_mm, 0.0 if self.uses_epigraph else None)
-        x, rows = self._grid_rows.with_epigraph_start(x, p)
+        x, rows = self._start_rows.with_epigraph_start(x, p)
         state = self.rounds(x, lbx, ubx, p, config, rows)
         if state["exhausted"]:
             return self._fallback(x0_mm, config, design, seed, t0, state["nit"], state["nfev"], state["rounds"])

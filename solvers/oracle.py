@@ -97,16 +97,19 @@ def over_angles(fn: ca.Function, n: int) -> ca.Function:
 
 class GridRows:
     """Every per-angle row (epigraph included) on the config's whole grid, in one call of
-    the (compiled) per-angle Function: what the exchange checks and where t starts."""
+    the (compiled) per-angle Function: what the exchange checks and where t starts.
 
-    def __init__(self, functions: dict, groups, points: int):
+    ``indices``: only those angles of the grid (``self.indices``), e.g. a sample of it."""
+
+    def __init__(self, functions: dict, groups, points: int, indices=None):
         self.groups = list(groups)
-        self._fn = over_angles(functions["angle"], points)
-        self._grid = ca.DM(crank_grid(points)[None, :])
+        self.indices = np.arange(points) if indices is None else np.asarray(indices, dtype=int)
+        self._fn = over_angles(functions["angle"], len(self.indices))
+        self._grid = ca.DM(crank_grid(points)[self.indices][None, :])
         self._epigraph = [i for i, g in enumerate(self.groups) if g.startswith("epigraph")]
 
     def array(self, x, p) -> np.ndarray:
-        """(groups, N) at the NLP point ``x``."""
+        """(groups, angles) at the NLP point ``x``."""
         return self._fn(x, p, self._grid).full()
 
     def with_epigraph_start(self, x: list, p):
