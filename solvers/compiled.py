@@ -79,7 +79,7 @@ def generated_code(functions: dict) -> str:
     cg = ca.CodeGenerator("ankle_design_pieces", {"with_header": False})
     for name, fn in functions.items():
         cg.add(fn)
-        if name in _DIFFERENTIATED:
+        if name in _DIFFERENTIATED or name.startswith("angle_over_"):
             cg.add(fn.forward(1))
             cg.add(fn.reverse(1))
     return cg.dump()
@@ -114,13 +114,17 @@ def compile_pieces(functions: dict) -> tuple[dict, Evaluation]:
 def prepared_pieces(config, compile: bool = True) -> tuple:
     """(built, functions, evaluation) for ``config``'s structure: the small pieces of
     :func:`solvers.oracle.pieces`, and the Functions the solvers evaluate (compiled when
-    ``compile`` and a C compiler allow it, else the interpreted ones, with the reason)."""
-    from .oracle import pieces  # oracle imports nothing from here; kept one-way at import time
+    ``compile`` and a C compiler allow it, else the interpreted ones, with the reason).
+    Compiled, they include the per-angle pieces mapped over the structure's angle counts
+    (:func:`solvers.oracle.mapped_pieces`), so one library serves the full grid, the
+    exchange's slots and its start sample."""
+    from .oracle import angle_counts, mapped_pieces, pieces  # oracle imports nothing from here
 
     built = pieces(config)
     if not compile:
         return built, built["functions"], Evaluation("interpreted", reason="compile=False")
-    functions, evaluation = compile_pieces(built["functions"])
+    wanted = {**built["functions"], **mapped_pieces(built["functions"], angle_counts(config))}
+    functions, evaluation = compile_pieces(wanted)
     return built, functions, evaluation
 
 

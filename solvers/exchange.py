@@ -28,14 +28,13 @@ from formulation.problem import (EPIGRAPH_OBJECTIVES, LENGTH_SCALE_M, ROW_BOUNDS
 from .compiled import prepared_pieces
 from .ipopt import (ACTIVE_TOLERANCE, DEFAULT_IPOPT_OPTIONS, WARM_START_OPTIONS, IpoptDesignSolver,
                     bounds_and_start, check_start, unverified_summary)
-from .oracle import GridOracle, GridRows
+from .oracle import SLOTS, START_SAMPLE, GridOracle, GridRows
 from .quiet import c_stdout_silenced
 from .result import DesignResult, active_names
 from .sqp import SQP_OPTIONS, new_sqp
 from .verify import verify
 
 EXCHANGE_TOLERANCE = 1e-9  # a full-grid row violated by more than this gets its angle a slot
-START_SAMPLE = 90  # grid angles (evenly spread, 4 deg at most) whose rows at the start pick the first slots
 INNER_SOLVERS = ("ipopt", "sqp")
 
 
@@ -50,7 +49,7 @@ class ExchangeDesignSolver:
 
     builds = 0
 
-    def __init__(self, config: ProblemConfig | None = None, slots: int = 24,
+    def __init__(self, config: ProblemConfig | None = None, slots: int = SLOTS,
                  max_rounds: int = 12, ipopt_options: dict | None = None, inner: str = "ipopt",
                  compile: bool = True, prepared: tuple | None = None):
         """``prepared``: the structure's (built, functions, evaluation) of

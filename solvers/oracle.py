@@ -89,10 +89,51 @@ def pieces(config: ProblemConfig) -> dict:
             "nx": x.numel(), "np": p.numel(), "m": m}
 
 
+#: slots of the constraint-exchange solver (solvers.exchange), and how many grid angles
+#: its start is sampled at
+SLOTS = 24
+START_SAMPLE = 90  # evenly spread grid angles whose rows at the start pick the first slots
+
+
 def over_angles(fn: ca.Function, n: int) -> ca.Function:
     """``fn(x, p, theta2, ...)`` mapped over n angles with x and p shared, not repeated
     (a map that copies them n times costs twice the evaluation at N = 360)."""
     return fn.map(f"{fn.name()}_over_{n}", "serial", n, [0, 1], [])
+
+
+def summed_over_angles(fn: ca.Function, n: int) -> ca.Function:
+    """``fn(x, p, theta2, lam)`` mapped over n angles and summed (the Hessian of lam . rows)."""
+    return fn.map(f"{fn.name()}_sum_{n}", "serial", n, [0, 1], [0])
+
+
+def angle_counts(config: ProblemConfig) -> tuple:
+    """The numbers of angles the solvers map the per-angle pieces over for ``config``: its
+    grid, the exchange's slots and its start sample."""
+    return tuple(sorted({config.points, SLOTS, min(config.points, START_SAMPLE)}))
+
+
+def mapped_pieces(functions: dict, counts) -> dict:
+    """The per-angle pieces mapped over each of ``counts`` angles, named as
+    :func:`over_angles` and :func:`summed_over_angles` name them: compiled with the pieces,
+    such a map loops in C, where a map of a compiled piece pays CasADi's cost per call
+    (about 0.5 us per angle, two thirds of the rows' evaluation at N = 3600)."""
+    out = {}
+    for n in counts:
+        for fn in (over_angles(functions["angle"], n), over_angles(functions["angle_jac"], n),
+                   summed_over_angles(functions["angle_hess"], n)):
+            out[fn.name()] = fn
+    return out
+
+
+def _over(functions: dict, piece: str, n: int) -> ca.Function:
+    """``piece`` over n angles: the compiled map when there is one, else a map of the piece."""
+    mapped = functions.get(f"{piece}_over_{n}")
+    return mapped if mapped is not None else over_angles(functions[piece], n)
+
+
+def _summed(functions: dict, n: int) -> ca.Function:
+    mapped = functions.get(f"angle_hess_sum_{n}")
+    return mapped if mapped is not None else summed_over_angles(functions["angle_hess"], n)
 
 
 class GridRows:
@@ -104,13 +145,25 @@ class GridRows:
     def __init__(self, functions: dict, groups, points: int, indices=None):
         self.groups = list(groups)
         self.indices = np.arange(points) if indices is None else np.asarray(indices, dtype=int)
-        self._fn = over_angles(functions["angle"], len(self.indices))
-        self._grid = ca.DM(crank_grid(points)[self.indices][None, :])
+        fn = self._fn = _over(functions, "angle", len(self.indices))
         self._epigraph = [i for i, g in enumerate(self.groups) if g.startswith("epigraph")]
+        # evaluated into numpy arrays through a CasADi buffer: converting the (groups, N)
+        # result of an ordinary call costs twice the evaluation itself
+        self._x, self._p = np.zeros(fn.size1_in(0)), np.zeros(fn.size1_in(1))
+        self._angles = np.ascontiguousarray(crank_grid(points)[self.indices])
+        self._out = np.zeros((len(self.indices), fn.size1_out(0)))  # column-major (groups, N)
+        self._buffer, self._evaluate = fn.buffer()
+        for i, a in enumerate((self._x, self._p, self._angles)):
+            self._buffer.set_arg(i, memoryview(a))
+        self._buffer.set_res(0, memoryview(self._out))
 
     def array(self, x, p) -> np.ndarray:
-        """(groups, angles) at the NLP point ``x``."""
-        return self._fn(x, p, self._grid).full()
+        """(groups, angles) at the NLP point ``x`` (a new array)."""
+        self._x[:], self._p[:] = x, p
+        self._evaluate()
+        if self._buffer.ret() != 0:
+            raise RuntimeError(f"{self._fn.name()} failed (return code {self._buffer.ret()})")
+        return self._out.T.copy()
 
     def with_epigraph_start(self, x: list, p):
         """(x, rows): ``x`` with its epigraph variable set to max_k |h_k| (every epigraph
@@ -177,8 +230,8 @@ class GridOracle:
         else:
             p_nlp = ca.MX.sym("p", self.np + 2 * n)  # (p, slot angles, slot mask)
             p, grid, mask = p_nlp[:self.np], p_nlp[self.np:self.np + n].T, p_nlp[self.np + n:].T
-        rows = over_angles(fn["angle"], n)(x, p, grid)  # m x n: column k is angle k
-        blocks = over_angles(fn["angle_jac"], n)(x, p, grid)  # (m nx) x n, vec(J_k) per column
+        rows = _over(fn, "angle", n)(x, p, grid)  # m x n: column k is angle k
+        blocks = _over(fn, "angle_jac", n)(x, p, grid)  # (m nx) x n, vec(J_k) per column
         if mask is not None:
             ones = ca.DM.ones(m, 1)
             rows = rows * ca.repmat(mask, m, 1) + ca.mtimes(self._idle, 1 - mask)
@@ -188,9 +241,8 @@ class GridOracle:
         g = ca.vertcat(fn["design"](x, p), ca.reshape(rows.T, m * n, 1))
         jac_g = ca.vertcat(fn["design_jac"](x, p), ca.reshape(blocks.T, m * n, nx))
         f, grad_f = fn["objective"](x, p), fn["objective_grad"](x, p)
-        hess_sum = fn["angle_hess"].map("angle_hess_sum", "serial", n, [0, 1], [0])
         hess = (lam_f * fn["objective_hess"](x, p) + fn["design_hess"](x, p, lam_g[:self.nd])
-                + hess_sum(x, p, grid, lam_angles))
+                + _summed(fn, n)(x, p, grid, lam_angles))
         return self._functions(x, p_nlp, lam_f, lam_g, f, grad_f, g, jac_g, hess)
 
     @staticmethod

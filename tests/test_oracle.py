@@ -14,7 +14,7 @@ import pytest
 from formulation.cycle import crank_grid
 from formulation.design import Design
 from formulation.problem import ProblemConfig, parameter_vector
-from solvers.compiled import cache_dir, compile_pieces
+from solvers.compiled import cache_dir, compile_pieces, prepared_pieces
 from solvers.ipopt import IpoptDesignSolver, autodiff_nlp
 from solvers.oracle import GridOracle, pieces
 
@@ -43,9 +43,10 @@ def _evaluate(oracle, x, p, lam):
 
 @pytest.mark.parametrize("config", STRUCTURES, ids=IDS)
 def test_compiled_pieces_equal_interpreted_to_1e12(config):
-    built = pieces(config)
-    compiled, how = compile_pieces(built["functions"])
+    built, compiled, how = prepared_pieces(config)
     assert how.mode == "compiled", how  # the test machine and CI have a C compiler
+    # the maps over the grid are compiled too (the oracle calls them, not a map of a piece)
+    assert f"angle_hess_sum_{config.points}" in compiled and f"angle_over_{config.points}" in compiled
     fast, slow = GridOracle(config, compiled, built), GridOracle(config, None, built)
     rng = np.random.default_rng(5)
     p = parameter_vector(config, Design())
@@ -122,12 +123,10 @@ def test_slot_oracle_rows_are_the_grid_rows_at_the_slots_and_idle_elsewhere():
 def test_cache_is_keyed_by_code_and_safe_to_delete(tmp_path, monkeypatch):
     monkeypatch.setenv("ANKLE_DESIGN_CACHE", str(tmp_path / "cache"))
     config = ProblemConfig(objective="compact", points=12)
-    built = pieces(config)
-    _, first = compile_pieces(built["functions"])
+    first = prepared_pieces(config)[2]  # what the solvers compile: the pieces and their maps
     assert first.mode == "compiled" and first.library.startswith(str(tmp_path / "cache"))
     assert cache_dir() == tmp_path / "cache"
-    other = pieces(ProblemConfig(objective="paper", points=12))
-    _, second = compile_pieces(other["functions"])
+    second = prepared_pieces(ProblemConfig(objective="paper", points=12))[2]
     assert second.library != first.library  # other code, other library
     os.remove(first.library)  # deleting the cache: the next build compiles again, same name
     solver = IpoptDesignSolver(config)
@@ -171,3 +170,27 @@ def test_epigraph_start_from_the_grid_rows_equals_the_numpy_model(objective):
         assert x[4] == pytest.approx(epigraph_start(np.array(x0_mm) / 1000, p, config), rel=1e-12)
         epi = [i for i, g in enumerate(built["angle_groups"]) if g.startswith("epigraph")]
         assert np.min(grid_rows[epi]) == pytest.approx(0.0, abs=1e-12)  # one active, none violated
+
+
+@pytest.mark.parametrize("config", STRUCTURES, ids=IDS)
+def test_grid_rows_through_the_buffer_equal_the_interpreted_map(config):
+    """GridRows (the compiled map, evaluated into numpy through a CasADi buffer) against an
+    ordinary call of the interpreted pieces' map; every call gives a new array."""
+    from solvers.oracle import GridRows, over_angles
+    from formulation.cycle import crank_grid
+
+    built, compiled, _ = prepared_pieces(config)
+    grid_rows = GridRows(compiled, built["angle_groups"], config.points)
+    reference = over_angles(built["functions"]["angle"], config.points)
+    rng = np.random.default_rng(11)
+    p = parameter_vector(config, Design())
+    first = None
+    for _ in range(3):
+        x = _point(config, rng)
+        got = grid_rows.array(x, p)
+        want = np.array(reference(x, p, crank_grid(config.points)[None, :]))
+        assert got.shape == want.shape
+        assert np.max(np.abs(got - want)) <= 1e-12 * max(1.0, float(np.max(np.abs(want))))
+        if first is None:
+            first, kept = got, got.copy()
+    assert np.array_equal(first, kept)  # later calls did not write into an earlier result
