@@ -19,7 +19,8 @@ def is_casadi(*args) -> bool:
 
 def _unary(np_fn, ca_fn):
     def fn(x):
-        return ca_fn(x) if is_casadi(x) else np_fn(x)
+        # isinstance directly, not is_casadi: these run ~100 times in each fine-grid check
+        return ca_fn(x) if isinstance(x, _CASADI_TYPES) else np_fn(x)
 
     fn.__name__ = np_fn.__name__
     return fn

@@ -32,12 +32,13 @@ STRESS_READINGS = ("printed", "beam")
 LINKS = ("ground", "crank", "coupler", "rocker")
 
 
-def _axial(force, angle):
-    return force[0] * bk.cos(angle) + force[1] * bk.sin(angle)
+def _axial(force, direction):
+    """The force's component along the link, ``direction`` = (cos, sin) of its angle."""
+    return force[0] * direction[0] + force[1] * direction[1]
 
 
-def _transverse(force, angle):
-    return -force[0] * bk.sin(angle) + force[1] * bk.cos(angle)
+def _transverse(force, direction):
+    return -force[0] * direction[1] + force[1] * direction[0]
 
 
 def printed_stresses(forces, theta2, area_mm2, second_moment_mm4, depth_mm):
@@ -58,12 +59,14 @@ def beam_resultants(forces, r2, r4, theta2, theta4, load, arm):
     ``load`` the applied (F_Ex, F_Ey). Returns {link: (N, M)}."""
     f32, f14 = forces["F32"], forces["F14"]
     f34 = (-forces["F43"][0], -forces["F43"][1])
-    crank = (bk.fabs(_axial(f32, theta2)), bk.fabs(_transverse(f32, theta2)) * r2)
+    # each link direction's cos and sin once (five projections share them)
+    e2, e4 = (bk.cos(theta2), bk.sin(theta2)), (bk.cos(theta4), bk.sin(theta4))
+    crank = (bk.fabs(_axial(f32, e2)), bk.fabs(_transverse(f32, e2)) * r2)
     coupler = (bk.fabs(forces["coupler_tension"]), 0 * forces["coupler_tension"])
     load_beyond = arm > r4  # F_E outside the coupler pin: it is the far force
     far = (bk.where(load_beyond, load[0], f34[0]), bk.where(load_beyond, load[1], f34[1]))
-    rocker = (bk.fmax(bk.fabs(_axial(f14, theta4)), bk.fabs(_axial(far, theta4))),
-              bk.fabs(_transverse(far, theta4)) * bk.fabs(r4 - arm))
+    rocker = (bk.fmax(bk.fabs(_axial(f14, e4)), bk.fabs(_axial(far, e4))),
+              bk.fabs(_transverse(far, e4)) * bk.fabs(r4 - arm))
     ground = (bk.fabs(forces["F12"][0]), 0 * forces["F12"][0])
     return {"ground": ground, "crank": crank, "coupler": coupler, "rocker": rocker}
 
