@@ -1,8 +1,10 @@
 """The NLP's small per-angle Functions compiled to C once, cached by a hash of their code.
 
-``casadi.CodeGenerator`` writes the C of every piece (rows, Jacobian, Hessian; and the
-first-order derivatives CasADi asks of the rows when it sets up ``nlpsol``), the system's C
-compiler makes a shared library of it, and ``casadi.external`` loads it. The library's
+``casadi.CodeGenerator`` writes the C of every piece (rows, Jacobian, Hessian; the same
+mapped over the structure's grid, the exchange's slots and its start sample, so the loop
+over angles runs in C; and the first-order derivatives CasADi asks of the rows when it sets
+up ``nlpsol``), the system's C compiler makes a shared library of it, and
+``casadi.external`` loads it. A library therefore belongs to one structure and grid size. The library's
 name is the sha256 of the generated code, the CasADi version and the compiler command, so
 a cached library is always the code it claims to be; writing goes to a temporary name and
 is renamed into place, so processes compiling at once never load a half-written file.

@@ -12,8 +12,9 @@ those of :func:`formulation.problem.per_angle_rows` and
 :func:`formulation.problem.design_rows`, in the order of :class:`solvers.ipopt` (design
 rows first, then group by group, angle by angle).
 
-The small Functions can be code-generated and compiled (:mod:`solvers.compiled`); the
-interpreted ones are the fall-back and the reference they are tested against.
+The small Functions, and their maps over the grid (:func:`mapped_pieces`), can be
+code-generated and compiled (:mod:`solvers.compiled`); the interpreted ones are the
+fall-back and the reference they are tested against.
 """
 from __future__ import annotations
 
@@ -140,7 +141,8 @@ class GridRows:
     """Every per-angle row (epigraph included) on the config's whole grid, in one call of
     the (compiled) per-angle Function: what the exchange checks and where t starts.
 
-    ``indices``: only those angles of the grid (``self.indices``), e.g. a sample of it."""
+    ``indices``: only those angles of the grid (``self.indices``), e.g. a sample of it.
+    It evaluates into its own buffers, so one thread at a time (as the solvers that own one)."""
 
     def __init__(self, functions: dict, groups, points: int, indices=None):
         self.groups = list(groups)
