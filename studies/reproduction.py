@@ -241,19 +241,32 @@ def link_stresses_mpa(force_n, arm_m, reading, direction_deg=-90.0, lengths_mm=p
     mm (so eq 14 reads in MPa; eq 16 adds eq 15's "MPa per mm"); ``"beam"``:
     :func:`formulation.stress.beam_stresses` in SI, converted to MPa.
     """
+    stresses = link_stresses_over_arms_mpa(force_n, [arm_m], reading, direction_deg, lengths_mm,
+                                           section, points)
+    return {link: float(v[0]) for link, v in stresses.items()}
+
+
+def link_stresses_over_arms_mpa(force_n, arms_m, reading, direction_deg=-90.0, lengths_mm=pv.PAPER_LENGTHS_MM,
+                                section=None, points=DEFAULT_POINTS) -> dict:
+    """:func:`link_stresses_mpa` for each load arm of ``arms_m`` at once: {link: (arms,)}.
+    The arms broadcast against the crank grid (the kinematics do not depend on them), so
+    each value is the one the arm alone gives, element for element."""
     if reading not in STRESS_READINGS:
         raise ValueError(f"reading = {reading!r}: expected one of {STRESS_READINGS}")
     section = section or paper_section()
+    arm = np.asarray(arms_m, dtype=float)[:, None]  # (arms, 1) against the (points,) grid
     r, theta2, k = _cycle(lengths_mm, points)
-    forces, load = _forces(r, theta2, k, force_n, direction_deg, arm_m)
+    forces, load = _forces(r, theta2, k, force_n, direction_deg, arm)
     if reading == "beam":
-        s = beam_stresses(forces, r[1], r[3], theta2, k["theta4"], load, arm_m, section.area_m2,
+        s = beam_stresses(forces, r[1], r[3], theta2, k["theta4"], load, arm, section.area_m2,
                           section.second_moment_m4, section.extreme_fibre_m)
-        return {link: float(np.max(np.abs(s[link]))) / 1e6 for link in LINKS}
+        return {link: np.max(np.abs(np.broadcast_to(s[link], (arm.shape[0], theta2.size))), axis=1) / 1e6
+                for link in LINKS}
     s = printed_stresses(forces, theta2, section.area_m2 * 1e6, section.second_moment_m4 * 1e12,
                          section.height_m * 1e3)
     col = 0 if reading == "eq14" else 2
-    return {link: float(np.max(np.abs(s[link][col]))) for link in LINKS}
+    return {link: np.max(np.abs(np.broadcast_to(s[link][col], (arm.shape[0], theta2.size))), axis=1)
+            for link in LINKS}
 
 
 def _relative_errors(stress: dict) -> np.ndarray:
@@ -271,14 +284,19 @@ def table1_best_fit(reading, direction_deg=-90.0, lengths_mm=pv.PAPER_LENGTHS_MM
     """
     target = np.array([pv.TABLE1_STRESS_MPA[l] for l in LINKS])
 
-    def fit(arm_mm):
-        unit = link_stresses_mpa(1.0, arm_mm / 1000.0, reading, direction_deg, lengths_mm,
-                                 points=points)
+    def fit_unit(unit):
         w = np.array([unit[l] for l in LINKS]) / target  # relative residual = F w - 1
         force = float(w.sum() / (w @ w))
         return force, float(np.sqrt(np.mean((force * w - 1.0) ** 2)))
 
-    rms = np.array([fit(a)[1] for a in arm_grid_mm])
+    def fit(arm_mm):
+        return fit_unit(link_stresses_mpa(1.0, arm_mm / 1000.0, reading, direction_deg, lengths_mm,
+                                          points=points))
+
+    arm_grid_mm = np.asarray(arm_grid_mm, dtype=float)
+    units = link_stresses_over_arms_mpa(1.0, arm_grid_mm / 1000.0, reading, direction_deg, lengths_mm,
+                                        points=points)  # the grid's arms in one evaluation
+    rms = np.array([fit_unit({l: float(units[l][j]) for l in LINKS})[1] for j in range(arm_grid_mm.size)])
     i = int(rms.argmin())
     lo, hi = arm_grid_mm[max(i - 1, 0)], arm_grid_mm[min(i + 1, len(arm_grid_mm) - 1)]
     best = minimize_scalar(lambda a: fit(a)[1], bounds=(lo, hi), method="bounded",

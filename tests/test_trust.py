@@ -427,3 +427,32 @@ def test_paper_values_match_a_second_transcription():
     assert (pv.SUBJECT_HEIGHT_M, pv.SUBJECT_MASS_KG) == (1.80, 150.0)
     # section 6: "11-tooth toothed pulleys ... and 33-tooth toothed pulley"
     assert (pv.HAND_SPROCKET_TEETH, pv.CRANK_SPROCKET_TEETH) == (11, 33)
+
+
+@pytest.mark.parametrize("reading", ["eq14", "eq16", "beam"])
+def test_link_stresses_over_many_arms_equal_each_arm_alone(reading):
+    """Table 1's arm scan evaluates every arm at once (arms broadcast against the crank grid);
+    each arm's stresses must be, bit for bit, those of the model evaluated with that arm
+    alone as a float (formulation.statics and formulation.stress called directly)."""
+    from formulation.stress import LINKS, beam_stresses, printed_stresses
+
+    arms_mm = np.array([0.5, 37.25, 163.5, 164.0, 164.5, 290.0, 328.0])  # both sides of r4 = 164
+    many = reproduction.link_stresses_over_arms_mpa(1.0, arms_mm / 1000.0, reading)
+    section = reproduction.paper_section()
+    r = np.asarray(pv.PAPER_LENGTHS_MM, dtype=float) / 1000.0
+    theta2 = crank_grid(reproduction.DEFAULT_POINTS)
+    k = smooth_form(*r, theta2)
+    a = math.radians(-90.0)
+    fx, fy = math.cos(a), math.sin(a)
+    for j, arm_mm in enumerate(arms_mm):
+        arm = float(arm_mm / 1000.0)
+        forces = pin_forces(r[1], r[3], theta2, k["theta3"], k["theta4"], fx, fy, arm)
+        if reading == "beam":
+            s = beam_stresses(forces, r[1], r[3], theta2, k["theta4"], (fx, fy), arm, section.area_m2,
+                              section.second_moment_m4, section.extreme_fibre_m)
+            alone = {link: float(np.max(np.abs(s[link]))) / 1e6 for link in LINKS}
+        else:
+            s = printed_stresses(forces, theta2, section.area_m2 * 1e6, section.second_moment_m4 * 1e12,
+                                 section.height_m * 1e3)
+            alone = {link: float(np.max(np.abs(s[link][0 if reading == "eq14" else 2]))) for link in LINKS}
+        assert {link: float(many[link][j]) for link in LINKS} == alone
