@@ -272,21 +272,32 @@ def animate_cycle(lengths_mm, path, *, frames: int = 72, fps: int = 12, dpi: int
     xlim, ylim = _limits(np.vstack([poses.reshape(-1, 2), a_path, b_path]))
     fig = _figure(4.0, 3.0)
     ax = fig.subplots()
+    ax.plot(*a_path.T, color=LINK_COLOURS["crank"], lw=0.6, alpha=0.4)
+    ax.plot(*b_path.T, color=LINK_COLOURS["rocker"], lw=0.6, alpha=0.4)
+    first = len(ax.lines)
+    _draw_linkage(ax, poses[0], lw=2.0, joint_size=4)
+    moving = ax.lines[first:]  # ground, crank, coupler, rocker, joints, two pivots: moved per frame
+    ax.set_xlim(*xlim)
+    ax.set_ylim(*ylim)
+    ax.set_aspect("equal")
+    ax.set_axis_off()
     writer = PillowWriter(fps=fps)
     path = Path(path)
     with atomic_path(path) as tmp:
         with writer.saving(fig, str(tmp), dpi):
             for k in range(frames):
-                ax.clear()
-                ax.plot(*a_path.T, color=LINK_COLOURS["crank"], lw=0.6, alpha=0.4)
-                ax.plot(*b_path.T, color=LINK_COLOURS["rocker"], lw=0.6, alpha=0.4)
-                _draw_linkage(ax, poses[k], lw=2.0, joint_size=4)
+                o2, a, b, o4 = poses[k]
+                for line, (p, q) in zip(moving, ((o2, o4), (o2, a), (a, b), (o4, b))):
+                    line.set_data(*zip(p, q))
+                moving[4].set_data(*np.array(poses[k]).T)
+                moving[5].set_data([o2[0]], [o2[1]])
+                moving[6].set_data([o4[0]], [o4[1]])
                 ax.set_title(r"$\theta_2$" + f" = {math.degrees(theta2[k]):5.1f}°", fontsize=9)
-                ax.set_xlim(*xlim)
-                ax.set_ylim(*ylim)
-                ax.set_aspect("equal")
-                ax.set_axis_off()
                 writer.grab_frame()
+                if k == 0:
+                    # every frame has the same layout: lay it out once, not 72 times
+                    # (constrained layout was two thirds of the animation's time)
+                    fig.set_layout_engine("none")
     return path
 
 
