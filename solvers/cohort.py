@@ -151,7 +151,12 @@ class CohortDesignSolver:
         if isinstance(settings, bool) or not isinstance(settings, (int, np.integer)) or not 1 <= settings <= MAX_SETTINGS:
             raise ValueError(f"settings = {settings!r}: expected a whole number in 1..{MAX_SETTINGS}")
         self.config, self.k = config, int(settings)
-        self.options = {**DEFAULT_IPOPT_OPTIONS, **(ipopt_options or {})}
+        # a start off some setting's crank-rocker region meets NaN rows: IPOPT steps back, and
+        # a solve that cannot recover says so in its result; CasADi's NaN warnings, and the
+        # parameter multipliers (which nothing here reads, and which NaN there breaks), are
+        # left out of the output
+        self.options = {**DEFAULT_IPOPT_OPTIONS, "show_eval_warnings": False, "calc_lam_p": False,
+                        **(ipopt_options or {})}
         t0 = time.perf_counter()
         self._build()
         self.build_time_s = time.perf_counter() - t0
