@@ -45,13 +45,17 @@ from formulation.kinematics import rocker_range
 from formulation.problem import (EPIGRAPH_OBJECTIVES, LENGTH_SCALE_M, PARAMETERS, ROW_BOUNDS, ProblemConfig,
                                  design_rows, model_at, parameter_vector, smooth_objective, to_reporting_unit,
                                  violation)
+from .compiled import Evaluation
 from .ipopt import DEFAULT_IPOPT_OPTIONS, epigraph_start, per_angle_function, solver_stats, symbols
+from .oracle import mapped_hess_sum, mapped_over
 from .result import _finite_or_none
 from .starts import PAPER_LENGTHS_MM, crank_rocker_starts
 from .verify import VERIFY_TOLERANCE, fine_grid, verify
 
 MAX_SETTINGS = 6
 COHORT_OBJECTIVES = ("torque", "compact", "transmission")
+DERIVATIVES = ("structured", "autodiff")
+HAND_GROUPS = ("hand_torque_pos", "hand_torque_neg")
 _NP = len(PARAMETERS)
 _TARGET = PARAMETERS.index("target_range_rad")
 
@@ -122,6 +126,30 @@ class CohortResult:
         return _finite_or_none(d)
 
 
+def _hand_pieces(config: ProblemConfig, n: int) -> dict:
+    """The hand-torque rows (:func:`formulation.cohort.hand_torque_rows`) of one crank
+    angle as small SX Functions of (x, p, theta2, crank limit), like the pieces of
+    :func:`solvers.oracle.pieces`, and their maps over the n-angle grid (x, p and the
+    limit shared; the Hessians summed)."""
+    xs, ps = symbols(config)
+    theta, limit = ca.SX.sym("theta2"), ca.SX.sym("crank_limit_nm")
+    rows = ca.vertcat(*hand_torque_rows([xs[i] * LENGTH_SCALE_M for i in range(4)], ps, theta, limit).values())
+    lam = ca.SX.sym("lam", rows.numel())
+    pieces = {
+        "hand": ca.Function("hand", [xs, ps, theta, limit], [rows]),
+        "hand_jac": ca.Function("hand_jac", [xs, ps, theta, limit], [ca.vec(ca.densify(ca.jacobian(rows, xs)))]),
+        "hand_hess": ca.Function("hand_hess", [xs, ps, theta, limit, lam],
+                                 [ca.densify(ca.hessian(ca.dot(lam, rows), xs)[0])]),
+    }
+    shared = [0, 1, 3]
+    mapped = {
+        f"hand_over_{n}": pieces["hand"].map(f"hand_over_{n}", "serial", n, shared, []),
+        f"hand_jac_over_{n}": pieces["hand_jac"].map(f"hand_jac_over_{n}", "serial", n, shared, []),
+        f"hand_hess_sum_{n}": pieces["hand_hess"].map(f"hand_hess_sum_{n}", "serial", n, shared, [0]),
+    }
+    return {**pieces, **mapped}
+
+
 def _check_targets(targets_deg, k: int) -> np.ndarray:
     t = np.asarray(targets_deg, dtype=float).ravel()
     if t.shape != (k,) or not np.all(np.isfinite(t)) or np.any(t <= 0) or np.any(t >= 180):
@@ -145,7 +173,15 @@ class CohortDesignSolver:
 
     builds = 0
 
-    def __init__(self, config: ProblemConfig, settings: int, ipopt_options: dict | None = None):
+    def __init__(self, config: ProblemConfig, settings: int, ipopt_options: dict | None = None,
+                 derivatives: str = "structured", compile: bool = True):
+        """``derivatives``: "structured" (the single NLP's per-angle pieces and their maps,
+        compiled when ``compile`` and a C compiler allow, as in :mod:`solvers.oracle`,
+        assembled per setting) or "autodiff" (CasADi's AD of one SX graph of every setting
+        and angle: the first formulation, kept as the reference; seconds to build)."""
+        if derivatives not in DERIVATIVES:
+            raise ValueError(f"derivatives = {derivatives!r}: expected one of {DERIVATIVES}")
+        self.derivatives, self.compile = derivatives, bool(compile)
         if config.objective not in COHORT_OBJECTIVES:
             raise ValueError(f"objective = {config.objective!r}: expected one of {COHORT_OBJECTIVES}")
         if isinstance(settings, bool) or not isinstance(settings, (int, np.integer)) or not 1 <= settings <= MAX_SETTINGS:
@@ -170,8 +206,94 @@ class CohortDesignSolver:
         """The single NLP's variables (r1, r2_k, r3, r4[, t]) of setting k."""
         return ca.vertcat(x[0], x[3 + k], x[1], x[2], *([x[3 + self.k]] if self.uses_epigraph else []))
 
+    def _selection(self, k: int) -> ca.DM:
+        """The 0/1 matrix that takes x to setting k's (r1, r2_k, r3, r4[, t])."""
+        index = [0, 3 + k, 1, 2] + ([3 + self.k] if self.uses_epigraph else [])  # as setting_x
+        sel = np.zeros((len(index), 3 + self.k + (1 if self.uses_epigraph else 0)))
+        sel[np.arange(len(index)), index] = 1.0
+        return ca.DM(sel)
+
+    def _setting_parameters(self, p, k: int):
+        return ca.vertcat(p[:_TARGET], p[_NP + k], p[_TARGET + 1:_NP])
+
     def _build(self):
+        if self.derivatives == "autodiff":
+            self._build_autodiff()
+        else:
+            self._build_structured()
+
+    def _build_structured(self):
+        """The same rows, objective and order as :meth:`_build_autodiff`, from small pieces:
+        setting k's rows are the single NLP's per-angle and design pieces at x_k = S_k x, so
+        their Jacobian is J_k S_k and their Hessian S_k' H_k S_k."""
+        from .compiled import compile_pieces, prepared_pieces  # solvers.compiled imports oracle only
+
         c, K, n = self.config, self.k, self.config.points
+        built, fns, self.evaluation = prepared_pieces(c, self.compile)
+        hand = _hand_pieces(c, n)
+        if self.evaluation.mode == "compiled":
+            hand, _ = compile_pieces(hand)
+        nd = sum(count for _, count in built["design_groups"])
+        m, mh = built["m"], 2
+        per_setting = nd + (m + mh) * n
+        x = ca.MX.sym("x", 3 + K + (1 if self.uses_epigraph else 0))
+        p = ca.MX.sym("p", _NP + 2 * K)  # common parameters, K targets (rad), K crank-torque limits (N m)
+        lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", K * per_setting)
+        grid = ca.DM(crank_grid(n)).T
+        angle, angle_jac = mapped_over(fns, "angle", n), mapped_over(fns, "angle_jac", n)
+        angle_hess = mapped_hess_sum(fns, n)
+        g, jac, f, grad, hess, hess_f = [], [], 0, 0, 0, 0
+        lb, ub, self.slices = [], [], []
+        for k in range(K):
+            sel, pk, limit = self._selection(k), self._setting_parameters(p, k), p[_NP + K + k]
+            xk = ca.mtimes(sel, x)
+            lam = lam_g[k * per_setting:(k + 1) * per_setting]
+            lam_angle = ca.reshape(lam[nd:nd + m * n], n, m).T
+            lam_hand = ca.reshape(lam[nd + m * n:], n, mh).T
+            rows, blocks = angle(xk, pk, grid), angle_jac(xk, pk, grid)
+            hrows, hblocks = hand[f"hand_over_{n}"](xk, pk, grid, limit), hand[f"hand_jac_over_{n}"](xk, pk, grid, limit)
+            g += [fns["design"](xk, pk), ca.reshape(rows.T, m * n, 1), ca.reshape(hrows.T, mh * n, 1)]
+            nx1 = sel.shape[0]
+            jac += [ca.mtimes(fns["design_jac"](xk, pk), sel),
+                    ca.mtimes(ca.reshape(blocks.T, m * n, nx1), sel),
+                    ca.mtimes(ca.reshape(hblocks.T, mh * n, nx1), sel)]
+            hk = (fns["design_hess"](xk, pk, lam[:nd]) + angle_hess(xk, pk, grid, lam_angle)
+                  + hand[f"hand_hess_sum_{n}"](xk, pk, grid, limit, lam_hand))
+            hess = hess + ca.mtimes([sel.T, hk, sel])
+            # the mean of the single NLP's objective over settings (with a common t: t itself)
+            f = f + fns["objective"](xk, pk) / K
+            grad = grad + ca.mtimes(sel.T, fns["objective_grad"](xk, pk)) / K
+            hess_f = hess_f + ca.mtimes([sel.T, fns["objective_hess"](xk, pk), sel]) / K
+            self.slices.append(self._slices(built["design_groups"], built["angle_groups"], n, k * per_setting))
+            for group, count in (list(built["design_groups"]) + [(gr, n) for gr in built["angle_groups"]]
+                                 + [(gr, n) for gr in HAND_GROUPS]):
+                lo, hi = ROW_BOUNDS[group]
+                lb.extend([lo] * count)
+                ub.extend([hi] * count)
+        self.lbg, self.ubg = np.array(lb), np.array(ub)
+        g, jac = ca.vertcat(*g), ca.vertcat(*jac)
+        hess = lam_f * hess_f + hess
+        xp, lxp = ["x", "p"], ["x", "p", "lam_f", "lam_g"]
+        self.functions = {
+            "grad_f": ca.Function("nlp_grad_f", [x, p], [f, grad], xp, ["f", "grad_f_x"]),
+            "jac_g": ca.Function("nlp_jac_g", [x, p], [g, jac], xp, ["g", "jac_g_x"]),
+            "hess_lag": ca.Function("nlp_hess_l", [x, p, lam_f, lam_g], [ca.triu(hess)], lxp,
+                                    ["triu_hess_gamma_x_x"]),
+        }
+        self._solver = ca.nlpsol("ankle_cohort", "ipopt", {"x": x, "p": p, "f": f, "g": g},
+                                 {**self.options, **self.functions})
+
+    @staticmethod
+    def _slices(design_groups, angle_groups, n: int, offset: int) -> dict:
+        out = {}
+        for group, count in list(design_groups) + [(g, n) for g in angle_groups] + [(g, n) for g in HAND_GROUPS]:
+            out[group] = slice(offset, offset + count)
+            offset += count
+        return out
+
+    def _build_autodiff(self):
+        c, K, n = self.config, self.k, self.config.points
+        self.evaluation = Evaluation("interpreted", reason="derivatives='autodiff'")
         x = ca.SX.sym("x", 3 + K + (1 if self.uses_epigraph else 0))
         p = ca.SX.sym("p", _NP + 2 * K)  # common parameters, K targets (rad), K crank-torque limits (N m)
         xs, ps = symbols(c)
@@ -211,8 +333,8 @@ class CohortDesignSolver:
             # (torque, transmission) every term is t itself
             f = f + smooth_objective(rk, pk, c.objective, xk[4] if self.uses_epigraph else None) / K
         self.lbg, self.ubg = np.array(lb), np.array(ub)
-        self._solver = ca.nlpsol("ankle_cohort", "ipopt", {"x": x, "p": p, "f": f, "g": ca.vertcat(*parts)},
-                                 self.options)
+        self._nlp = {"x": x, "p": p, "f": f, "g": ca.vertcat(*parts)}  # the reference graph (tests)
+        self._solver = ca.nlpsol("ankle_cohort", "ipopt", self._nlp, self.options)
 
     # --- parameters, bounds, starts ---------------------------------------------------------
 

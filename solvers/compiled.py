@@ -31,7 +31,7 @@ import casadi as ca
 COMPILE_FLAGS = ("-O2", "-fPIC", "-shared")
 # the pieces CasADi differentiates itself while setting up nlpsol (it never evaluates
 # those derivatives during a solve, but they must exist for an external Function)
-_DIFFERENTIATED = ("angle", "design", "objective")
+_DIFFERENTIATED = ("angle", "design", "objective", "hand")
 
 
 @dataclass(frozen=True)
@@ -81,7 +81,7 @@ def generated_code(functions: dict) -> str:
     cg = ca.CodeGenerator("ankle_design_pieces", {"with_header": False})
     for name, fn in functions.items():
         cg.add(fn)
-        if name in _DIFFERENTIATED or name.startswith("angle_over_"):
+        if name in _DIFFERENTIATED or name.startswith(("angle_over_", "hand_over_")):
             cg.add(fn.forward(1))
             cg.add(fn.reverse(1))
     return cg.dump()

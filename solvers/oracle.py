@@ -126,13 +126,13 @@ def mapped_pieces(functions: dict, counts) -> dict:
     return out
 
 
-def _over(functions: dict, piece: str, n: int) -> ca.Function:
+def mapped_over(functions: dict, piece: str, n: int) -> ca.Function:
     """``piece`` over n angles: the compiled map when there is one, else a map of the piece."""
     mapped = functions.get(f"{piece}_over_{n}")
     return mapped if mapped is not None else over_angles(functions[piece], n)
 
 
-def _summed(functions: dict, n: int) -> ca.Function:
+def mapped_hess_sum(functions: dict, n: int) -> ca.Function:
     mapped = functions.get(f"angle_hess_sum_{n}")
     return mapped if mapped is not None else summed_over_angles(functions["angle_hess"], n)
 
@@ -147,7 +147,7 @@ class GridRows:
     def __init__(self, functions: dict, groups, points: int, indices=None):
         self.groups = list(groups)
         self.indices = np.arange(points) if indices is None else np.asarray(indices, dtype=int)
-        fn = self._fn = _over(functions, "angle", len(self.indices))
+        fn = self._fn = mapped_over(functions, "angle", len(self.indices))
         self._epigraph = [i for i, g in enumerate(self.groups) if g.startswith("epigraph")]
         # evaluated into numpy arrays through a CasADi buffer: converting the (groups, N)
         # result of an ordinary call costs twice the evaluation itself
@@ -232,8 +232,8 @@ class GridOracle:
         else:
             p_nlp = ca.MX.sym("p", self.np + 2 * n)  # (p, slot angles, slot mask)
             p, grid, mask = p_nlp[:self.np], p_nlp[self.np:self.np + n].T, p_nlp[self.np + n:].T
-        rows = _over(fn, "angle", n)(x, p, grid)  # m x n: column k is angle k
-        blocks = _over(fn, "angle_jac", n)(x, p, grid)  # (m nx) x n, vec(J_k) per column
+        rows = mapped_over(fn, "angle", n)(x, p, grid)  # m x n: column k is angle k
+        blocks = mapped_over(fn, "angle_jac", n)(x, p, grid)  # (m nx) x n, vec(J_k) per column
         if mask is not None:
             ones = ca.DM.ones(m, 1)
             rows = rows * ca.repmat(mask, m, 1) + ca.mtimes(self._idle, 1 - mask)
@@ -244,7 +244,7 @@ class GridOracle:
         jac_g = ca.vertcat(fn["design_jac"](x, p), ca.reshape(blocks.T, m * n, nx))
         f, grad_f = fn["objective"](x, p), fn["objective_grad"](x, p)
         hess = (lam_f * fn["objective_hess"](x, p) + fn["design_hess"](x, p, lam_g[:self.nd])
-                + _summed(fn, n)(x, p, grid, lam_angles))
+                + mapped_hess_sum(fn, n)(x, p, grid, lam_angles))
         return self._functions(x, p_nlp, lam_f, lam_g, f, grad_f, g, jac_g, hess)
 
     @staticmethod

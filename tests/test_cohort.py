@@ -14,7 +14,7 @@ from formulation.cycle import analyze
 from formulation.design import Design, LinkLengths
 from formulation.kinematics import rocker_range, transmission_angle_extremes
 from formulation.patient import LoadModel, Patient, patient_load
-from formulation.problem import ProblemConfig
+from formulation.problem import LENGTH_SCALE_M, ProblemConfig
 from solvers.cohort import CohortDesignSolver
 from solvers.ipopt import IpoptDesignSolver
 from solvers.verify import VERIFY_TOLERANCE
@@ -164,3 +164,51 @@ def test_bad_settings_exit_2(values, words, tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert all(w in err[-1] for w in words), err
     assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("objective, settings", [("torque", 3), ("compact", 2), ("transmission", 1)])
+def test_structured_derivatives_equal_the_autodiff_graph(objective, settings):
+    """The structured cohort NLP (per-setting pieces at x_k = S_k x, compiled) against CasADi's
+    AD of the first formulation's one SX graph: rows, Jacobian, gradient and the Hessian of
+    the Lagrangian at random points, to 1e-10; the same row layout."""
+    import casadi as ca
+
+    load, capacity, arm = _worst()
+    design = dataclasses.replace(Design(), load=load)
+    config = ProblemConfig(objective=objective, points=36, lower_mm=50.0, upper_mm=300.0, rocker_min_mm=1000 * arm)
+    fast = CohortDesignSolver(config, settings)
+    ref = CohortDesignSolver(config, settings, derivatives="autodiff")
+    assert fast.evaluation.mode == "compiled", fast.evaluation  # the test machine and CI have a compiler
+    assert fast.slices == ref.slices and np.array_equal(fast.lbg, ref.lbg) and np.array_equal(fast.ubg, ref.ubg)
+    nlp = ref._nlp
+    x, p = nlp["x"], nlp["p"]
+    lam_g = ca.SX.sym("lam_g", nlp["g"].shape[0])
+    lag = 0.7 * nlp["f"] + ca.dot(lam_g, nlp["g"])
+    reference = ca.Function("ref", [x, p, lam_g], [nlp["f"], ca.gradient(nlp["f"], x), nlp["g"],
+                                                   ca.jacobian(nlp["g"], x), ca.triu(ca.hessian(lag, x)[0])])
+    targets = [40.0, 60.0, 80.0][:settings]
+    pv = fast.parameters(targets, design, capacity)
+    rng = np.random.default_rng(3)
+    for x0 in fast.starts(targets, 3, seed=1):
+        xv = list(x0 / 1000.0 / LENGTH_SCALE_M) + ([0.3] if fast.uses_epigraph else [])
+        xv = np.asarray(xv) * (1 + 0.01 * rng.standard_normal(len(xv)))
+        lam = rng.standard_normal(len(ref.lbg))
+        f_ref, grad_ref, g_ref, jac_ref, hess_ref = (np.array(ca.densify(v)) for v in reference(xv, pv, lam))
+        f, grad = (np.array(v) for v in fast.functions["grad_f"](xv, pv))
+        g, jac = (np.array(ca.densify(v)) for v in fast.functions["jac_g"](xv, pv))
+        hess = np.array(ca.densify(fast.functions["hess_lag"](xv, pv, 0.7, lam)))
+        for got, want in ((f, f_ref), (grad, grad_ref), (g, g_ref), (jac, jac_ref), (hess, hess_ref)):
+            ok = np.isfinite(want)
+            assert np.array_equal(np.isfinite(got), ok)
+            assert np.max(np.abs(got[ok] - want[ok]), initial=0.0) <= 1e-10 * max(1.0, float(np.max(np.abs(want[ok]), initial=0.0)))
+
+
+def test_structured_and_autodiff_cohorts_reach_the_same_verified_device():
+    load, capacity, arm = _worst()
+    design = dataclasses.replace(Design(), load=load)
+    config = ProblemConfig(objective="compact", points=POINTS, lower_mm=50.0, upper_mm=300.0, rocker_min_mm=1000 * arm)
+    a = CohortDesignSolver(config, 2).solve_multistart([40.0, 70.0], design, 1000.0, n_starts=2)
+    b = CohortDesignSolver(config, 2, derivatives="autodiff").solve_multistart([40.0, 70.0], design, 1000.0, n_starts=2)
+    assert a.success and b.success, (a.message, b.message)
+    assert a.fun == pytest.approx(b.fun, rel=1e-8)
+    assert np.max(np.abs(np.array(a.x) - np.array(b.x))) <= 1e-5  # mm
