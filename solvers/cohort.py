@@ -3,11 +3,14 @@
 The device has one ground, coupler and rocker and K holes in the crank, r2_1..r2_K, one
 per swing setting (e.g. 40, 60, 80 deg for progressive therapy). Setting k is the linkage
 (r1, r2_k, r3, r4). The NLP is built once from the same rows as the single-design NLP of
-:mod:`solvers.ipopt`: the one-crank-angle Function of :func:`solvers.ipopt.per_angle_function`
-(rows of :func:`formulation.problem.per_angle_rows`) is mapped over the grid once per setting,
-:func:`formulation.problem.design_rows` gives each setting's rocker-range equality, Grashof and
-ground rows, and :func:`formulation.cohort.hand_torque_rows` the hand-torque capacity
-(|T| * chain ratio <= capacity at every grid angle). Each setting carries its own parameter
+:mod:`solvers.ipopt`: the per-angle rows of :func:`formulation.problem.per_angle_rows` over
+the grid, :func:`formulation.problem.design_rows` (each setting's rocker-range equality,
+Grashof and ground rows) and :func:`formulation.cohort.hand_torque_rows` (|T| * chain ratio
+<= capacity at every grid angle), once per setting. By default they are the small pieces of
+:mod:`solvers.oracle` (compiled, with their maps over the grid) at setting k's variables
+x_k = S_k x, so the Jacobian is J_k S_k and the Hessian S_k' H_k S_k (``derivatives=
+"structured"``); ``"autodiff"`` builds one SX graph of every setting and angle and lets CasADi
+differentiate it (the first formulation, the reference of the tests; seconds to build). Each setting carries its own parameter
 vector: the common one with the setting's target swing.
 
 Variables (scaled by ``LENGTH_SCALE_M`` like the single NLP): x = (r1, r3, r4, r2_1..r2_K)
