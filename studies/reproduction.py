@@ -198,7 +198,7 @@ def torque_direction_scan(target_torque_nm=pv.MAX_TORQUE_NM, *, at_hand=False,
 def torque_rows(lengths_mm=pv.PAPER_LENGTHS_MM, points=DEFAULT_POINTS) -> list[dict]:
     """3.82 N m (section 4, Figure 6) against our torque, and the loads that give it."""
     ratio = pv.HAND_SPROCKET_TEETH / pv.CRANK_SPROCKET_TEETH
-    leg, body = leg_weight_n(), body_weight_n()
+    leg = leg_weight_n()
     default_arm = 0.5 * lengths_mm[3] / 1000.0
     t_default = max_crank_torque_nm(leg, default_arm, lengths_mm=lengths_mm, points=points)
     rows = [

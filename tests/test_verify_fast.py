@@ -25,7 +25,7 @@ from hypothesis import strategies as st
 from formulation.design import Design, ExternalLoad, LinkLengths, Material
 from formulation.grashof import GrashofClass, classify
 from formulation.kinematics import rocker_range
-from formulation.problem import (EPIGRAPH_OBJECTIVES, OBJECTIVES, ROW_BOUNDS, ProblemConfig, evaluate_rows,
+from formulation.problem import (OBJECTIVES, ROW_BOUNDS, ProblemConfig, evaluate_rows,
                                  model_at, objective_value, parameter_vector, row_names)
 from solvers import verify as verify_module
 from solvers.result import active_names
