@@ -50,7 +50,7 @@ from formulation.problem import (EPIGRAPH_OBJECTIVES, LENGTH_SCALE_M, PARAMETERS
                                  violation)
 from .compiled import Evaluation
 from .ipopt import DEFAULT_IPOPT_OPTIONS, epigraph_start, per_angle_function, solver_stats, symbols
-from .oracle import mapped_hess_sum, mapped_over
+from .oracle import mapped_hess_sum, mapped_over, over_angles, summed_over_angles
 from .result import _finite_or_none
 from .starts import PAPER_LENGTHS_MM, crank_rocker_starts
 from .verify import VERIFY_TOLERANCE, fine_grid, verify
@@ -144,13 +144,10 @@ def _hand_pieces(config: ProblemConfig, n: int) -> dict:
         "hand_hess": ca.Function("hand_hess", [xs, ps, theta, limit, lam],
                                  [ca.densify(ca.hessian(ca.dot(lam, rows), xs)[0])]),
     }
-    shared = [0, 1, 3]
-    mapped = {
-        f"hand_over_{n}": pieces["hand"].map(f"hand_over_{n}", "serial", n, shared, []),
-        f"hand_jac_over_{n}": pieces["hand_jac"].map(f"hand_jac_over_{n}", "serial", n, shared, []),
-        f"hand_hess_sum_{n}": pieces["hand_hess"].map(f"hand_hess_sum_{n}", "serial", n, shared, [0]),
-    }
-    return {**pieces, **mapped}
+    shared = (0, 1, 3)  # x, p and the limit
+    mapped = [over_angles(pieces["hand"], n, shared), over_angles(pieces["hand_jac"], n, shared),
+              summed_over_angles(pieces["hand_hess"], n, shared)]
+    return {**pieces, **{fn.name(): fn for fn in mapped}}
 
 
 def _check_targets(targets_deg, k: int) -> np.ndarray:
@@ -205,13 +202,17 @@ class CohortDesignSolver:
     def uses_epigraph(self) -> bool:
         return self.config.objective in EPIGRAPH_OBJECTIVES
 
+    def _setting_index(self, k: int) -> list[int]:
+        """Where setting k's variables (r1, r2_k, r3, r4[, t]) sit in x."""
+        return [0, 3 + k, 1, 2] + ([3 + self.k] if self.uses_epigraph else [])
+
     def setting_x(self, x, k: int):
         """The single NLP's variables (r1, r2_k, r3, r4[, t]) of setting k."""
-        return ca.vertcat(x[0], x[3 + k], x[1], x[2], *([x[3 + self.k]] if self.uses_epigraph else []))
+        return ca.vertcat(*(x[i] for i in self._setting_index(k)))
 
     def _selection(self, k: int) -> ca.DM:
-        """The 0/1 matrix that takes x to setting k's (r1, r2_k, r3, r4[, t])."""
-        index = [0, 3 + k, 1, 2] + ([3 + self.k] if self.uses_epigraph else [])  # as setting_x
+        """The 0/1 matrix that takes x to setting k's variables (:meth:`setting_x`)."""
+        index = self._setting_index(k)
         sel = np.zeros((len(index), 3 + self.k + (1 if self.uses_epigraph else 0)))
         sel[np.arange(len(index)), index] = 1.0
         return ca.DM(sel)

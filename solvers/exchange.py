@@ -28,7 +28,7 @@ from formulation.problem import (EPIGRAPH_OBJECTIVES, LENGTH_SCALE_M, ROW_BOUNDS
 from .compiled import prepared_pieces
 from .ipopt import (ACTIVE_TOLERANCE, DEFAULT_IPOPT_OPTIONS, WARM_START_OPTIONS, IpoptDesignSolver,
                     bounds_and_start, check_start, unverified_summary)
-from .oracle import SLOTS, START_SAMPLE, GridOracle, GridRows
+from .oracle import SLOTS, GridOracle, GridRows, start_sample
 from .quiet import c_stdout_silenced
 from .result import DesignResult, active_names
 from .sqp import SQP_OPTIONS, new_sqp
@@ -93,8 +93,7 @@ class ExchangeDesignSolver:
         self._grid_rows = GridRows(functions, self.groups, c.points)
         # where the first slots and t come from: a sample of the grid (the start only seeds
         # the slots; every round checks the whole grid)
-        sample = np.unique(np.linspace(0, c.points, min(c.points, START_SAMPLE), endpoint=False).astype(int))
-        self._start_rows = GridRows(functions, self.groups, c.points, sample)
+        self._start_rows = GridRows(functions, self.groups, c.points, start_sample(c.points))
         self._row_lb = np.array([[ROW_BOUNDS[g][0]] for g in self.groups])
         self._row_ub = np.array([[ROW_BOUNDS[g][1]] for g in self.groups])
 

@@ -96,21 +96,28 @@ SLOTS = 24
 START_SAMPLE = 90  # evenly spread grid angles whose rows at the start pick the first slots
 
 
-def over_angles(fn: ca.Function, n: int) -> ca.Function:
-    """``fn(x, p, theta2, ...)`` mapped over n angles with x and p shared, not repeated
-    (a map that copies them n times costs twice the evaluation at N = 360)."""
-    return fn.map(f"{fn.name()}_over_{n}", "serial", n, [0, 1], [])
+def over_angles(fn: ca.Function, n: int, shared=(0, 1)) -> ca.Function:
+    """``fn(x, p, theta2, ...)`` mapped over n angles with the ``shared`` inputs (x and p)
+    passed once, not repeated (a map that copies them n times costs twice the evaluation
+    at N = 360)."""
+    return fn.map(f"{fn.name()}_over_{n}", "serial", n, list(shared), [])
 
 
-def summed_over_angles(fn: ca.Function, n: int) -> ca.Function:
+def summed_over_angles(fn: ca.Function, n: int, shared=(0, 1)) -> ca.Function:
     """``fn(x, p, theta2, lam)`` mapped over n angles and summed (the Hessian of lam . rows)."""
-    return fn.map(f"{fn.name()}_sum_{n}", "serial", n, [0, 1], [0])
+    return fn.map(f"{fn.name()}_sum_{n}", "serial", n, list(shared), [0])
+
+
+def start_sample(points: int) -> np.ndarray:
+    """The grid indices of the exchange's start sample: START_SAMPLE evenly spread angles
+    (every angle of a smaller grid)."""
+    return np.unique(np.linspace(0, points, min(points, START_SAMPLE), endpoint=False).astype(int))
 
 
 def angle_counts(config: ProblemConfig) -> tuple:
     """The numbers of angles the solvers map the per-angle pieces over for ``config``: its
     grid, the exchange's slots and its start sample."""
-    return tuple(sorted({config.points, SLOTS, min(config.points, START_SAMPLE)}))
+    return tuple(sorted({config.points, SLOTS, len(start_sample(config.points))}))
 
 
 def mapped_pieces(functions: dict, counts) -> dict:

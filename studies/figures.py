@@ -202,15 +202,25 @@ def _lengths(lengths_mm, what: str = "lengths_mm") -> tuple[float, float, float,
     return r
 
 
-def _draw_linkage(ax, joints, alpha: float = 1.0, lw: float = 2.5, joint_size: float = 5) -> None:
-    """Draw one pose; ``joints`` is (4, 2): O2, A, B, O4 in mm."""
+def _linkage_lines(joints) -> list:
+    """The (xs, ys) of each line :func:`_draw_linkage` draws, in its order: ground, crank,
+    coupler, rocker, the four joints, the two fixed pivots."""
     o2, a, b, o4 = joints
-    ax.plot(*zip(o2, o4), color=LINK_COLOURS["ground"], lw=lw * 0.6, ls="--", alpha=alpha)
-    for (p, q), link in (((o2, a), "crank"), ((a, b), "coupler"), ((o4, b), "rocker")):
-        ax.plot(*zip(p, q), color=LINK_COLOURS[link], lw=lw, alpha=alpha, solid_capstyle="round")
-    ax.plot(*np.array(joints).T, "o", ms=joint_size, mfc="white", mec="0.1", alpha=alpha)
-    for p in (o2, o4):
-        ax.plot(*p, "^", ms=joint_size + 3, color="0.2", alpha=alpha)
+    links = [tuple(zip(p, q)) for p, q in ((o2, o4), (o2, a), (a, b), (o4, b))]
+    return links + [tuple(np.array(joints).T), ([o2[0]], [o2[1]]), ([o4[0]], [o4[1]])]
+
+
+def _draw_linkage(ax, joints, alpha: float = 1.0, lw: float = 2.5, joint_size: float = 5) -> list:
+    """Draw one pose; ``joints`` is (4, 2): O2, A, B, O4 in mm. Returns the lines drawn
+    (in :func:`_linkage_lines`' order)."""
+    ground, *links, nodes, pivot2, pivot4 = _linkage_lines(joints)
+    drawn = ax.plot(*ground, color=LINK_COLOURS["ground"], lw=lw * 0.6, ls="--", alpha=alpha)
+    for xy, link in zip(links, ("crank", "coupler", "rocker")):
+        drawn += ax.plot(*xy, color=LINK_COLOURS[link], lw=lw, alpha=alpha, solid_capstyle="round")
+    drawn += ax.plot(*nodes, "o", ms=joint_size, mfc="white", mec="0.1", alpha=alpha)
+    for xy in (pivot2, pivot4):
+        drawn += ax.plot(*xy, "^", ms=joint_size + 3, color="0.2", alpha=alpha)
+    return drawn
 
 
 def _paths(r, n: int = 361):
@@ -274,9 +284,7 @@ def animate_cycle(lengths_mm, path, *, frames: int = 72, fps: int = 12, dpi: int
     ax = fig.subplots()
     ax.plot(*a_path.T, color=LINK_COLOURS["crank"], lw=0.6, alpha=0.4)
     ax.plot(*b_path.T, color=LINK_COLOURS["rocker"], lw=0.6, alpha=0.4)
-    first = len(ax.lines)
-    _draw_linkage(ax, poses[0], lw=2.0, joint_size=4)
-    moving = ax.lines[first:]  # ground, crank, coupler, rocker, joints, two pivots: moved per frame
+    moving = _draw_linkage(ax, poses[0], lw=2.0, joint_size=4)  # moved frame by frame
     ax.set_xlim(*xlim)
     ax.set_ylim(*ylim)
     ax.set_aspect("equal")
@@ -286,12 +294,8 @@ def animate_cycle(lengths_mm, path, *, frames: int = 72, fps: int = 12, dpi: int
     with atomic_path(path) as tmp:
         with writer.saving(fig, str(tmp), dpi):
             for k in range(frames):
-                o2, a, b, o4 = poses[k]
-                for line, (p, q) in zip(moving, ((o2, o4), (o2, a), (a, b), (o4, b))):
-                    line.set_data(*zip(p, q))
-                moving[4].set_data(*np.array(poses[k]).T)
-                moving[5].set_data([o2[0]], [o2[1]])
-                moving[6].set_data([o4[0]], [o4[1]])
+                for line, xy in zip(moving, _linkage_lines(poses[k])):
+                    line.set_data(*xy)
                 ax.set_title(r"$\theta_2$" + f" = {math.degrees(theta2[k]):5.1f}°", fontsize=9)
                 writer.grab_frame()
                 if k == 0:
