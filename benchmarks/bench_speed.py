@@ -23,9 +23,12 @@ Ratios are DE's median time over each path's median, per objective, in this run.
 from __future__ import annotations
 
 import argparse
+import os
+import shutil
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -183,12 +186,24 @@ def reliability_section(objectives, points, n_starts, machine, command) -> str:
 
 
 def startup_section(machine, command, repeat: int = 10) -> str:
+    """The CLI as whole processes on one cache folder of this run (its libraries compiled
+    by a first, untimed process): with the Sobol draws stored (the usual case) and with
+    them deleted before each process (which then imports scipy.stats to draw them)."""
     cmd = [sys.executable, "-m", "studies.cli", "optimize", "--starts", "1", "--json"]
-    walls = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        subprocess.run(cmd, check=True, capture_output=True)
-        walls.append(time.perf_counter() - t0)
+    with tempfile.TemporaryDirectory() as tmp:
+        env = {**os.environ, "ANKLE_DESIGN_CACHE": tmp}
+        subprocess.run(cmd, check=True, capture_output=True, env=env)
+        warm, cold = [], []
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            subprocess.run(cmd, check=True, capture_output=True, env=env)
+            warm.append(time.perf_counter() - t0)
+        for _ in range(repeat):
+            for drawn in Path(tmp).glob("sobol-scipy-*"):
+                shutil.rmtree(drawn)
+            t0 = time.perf_counter()
+            subprocess.run(cmd, check=True, capture_output=True, env=env)
+            cold.append(time.perf_counter() - t0)
     imports = []
     for _ in range(repeat):
         t0 = time.perf_counter()
@@ -204,7 +219,9 @@ def startup_section(machine, command, repeat: int = 10) -> str:
         STARTUP_HEADING, "", f"`{command}`", "", _machine_line(machine), "",
         f"Median of {repeat} processes each:", "",
         "| what | s |", "|---|---|",
-        f"| `python -m studies.cli optimize --starts 1 --json` (whole process) | {statistics.median(walls):.3f} |",
+        f"| `python -m studies.cli optimize --starts 1 --json` (whole process) | {statistics.median(warm):.3f} |",
+        f"| the same, the Sobol draws not in the cache folder (drawn with scipy.stats, stored) | "
+        f"{statistics.median(cold):.3f} |",
         f"| the imports of that path alone | {statistics.median(imports):.3f} |",
         f"| `python -c pass` | {statistics.median(bare):.3f} |",
         "", "Goal (issue 13): the whole process <= 0.8 s.", ""])

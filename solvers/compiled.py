@@ -10,9 +10,9 @@ a cached library is always the code it claims to be; writing goes to a temporary
 is renamed into place, so processes compiling at once never load a half-written file.
 
 Where the libraries live: ``$ANKLE_DESIGN_CACHE`` if set, else ``$XDG_CACHE_HOME`` or
-``~/.cache``, then ``ankle-rehab-design/casadi-<version>``. The folder only holds
-compiled copies of what the package generates: deleting it at any time is safe (the next
-solve compiles again). ``ANKLE_DESIGN_COMPILE=0`` turns compilation off; without a C
+``~/.cache``, then ``ankle-rehab-design/casadi-<version>`` (:mod:`solvers.cache`). They
+are compiled copies of what the package generates: deleting them at any time is safe (the
+next solve compiles again). ``ANKLE_DESIGN_COMPILE=0`` turns compilation off; without a C
 compiler, or when compiling fails, the interpreted Functions are used and the result says
 so (``extra["evaluation"]``).
 """
@@ -27,6 +27,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import casadi as ca
+
+from .cache import cache_root
 
 COMPILE_FLAGS = ("-O2", "-fPIC", "-shared")
 # the pieces CasADi differentiates itself while setting up nlpsol (it never evaluates
@@ -54,11 +56,9 @@ class Evaluation:
 
 def cache_dir() -> Path:
     """Where compiled libraries are kept (safe to delete)."""
-    root = os.environ.get("ANKLE_DESIGN_CACHE")
-    if root:
-        return Path(root)
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "ankle-rehab-design" / f"casadi-{ca.__version__}"
+    if os.environ.get("ANKLE_DESIGN_CACHE"):
+        return cache_root()
+    return cache_root() / f"casadi-{ca.__version__}"
 
 
 def compiler() -> str | None:

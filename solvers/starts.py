@@ -1,5 +1,13 @@
 """Start points for the local solver: scrambled Sobol points (scipy.stats.qmc) in the
-length box, kept only when the linkage is a crank-rocker with the configured margin."""
+length box, kept only when the linkage is a crank-rocker with the configured margin.
+
+scipy.stats takes 0.75 s to import, twice the rest of an ``ankle-design optimize --starts 1``
+process, and it is only needed to draw the Sobol points. So the unit-cube draws, 1024
+points a batch, are also kept in the cache folder (:mod:`solvers.cache`), named by scipy's
+version, the seed and the batch: a process whose batches are there reads them (bitwise
+scipy's, tests/test_starts.py) and never imports scipy.stats; one whose are not draws them
+with scipy and stores them. A missing, unreadable or malformed file is drawn again.
+"""
 from __future__ import annotations
 
 import numpy as np
@@ -7,6 +15,47 @@ import numpy as np
 from formulation.design import LinkLengths
 from formulation.grashof import crank_rotation_margins
 from formulation.problem import ProblemConfig
+from .cache import cache_root, write_atomic
+
+SOBOL_BATCH = 1024
+_DIM = 4
+
+
+def sobol_file(seed: int, batch: int):
+    """The cache file of the unit-cube Sobol points ``batch * 1024 ..`` of ``seed``; None
+    for a seed that is not a plain integer (scipy accepts generators too: not cached)."""
+    import scipy  # 13 ms, scipy's subpackages are loaded lazily
+
+    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)):
+        return None
+    return cache_root() / f"sobol-scipy-{scipy.__version__}" / f"d{_DIM}-seed{int(seed)}-batch{batch}.npy"
+
+
+def sobol_batch(seed, batch: int) -> np.ndarray:
+    """Points ``batch * 1024`` to ``(batch + 1) * 1024 - 1`` of
+    ``scipy.stats.qmc.Sobol(d=4, scramble=True, seed=seed)``, from the cache when stored."""
+    path = sobol_file(seed, batch)
+    if path is not None:
+        try:
+            u = np.load(path, allow_pickle=False)
+            if u.shape == (SOBOL_BATCH, _DIM) and u.dtype == np.float64 and np.all((u >= 0) & (u < 1)):
+                return u
+        except (OSError, ValueError, EOFError):
+            pass  # missing or unreadable: drawn again below, and stored
+    # scipy.stats is imported here, not at the top, so that the modules importing this one
+    # do not pay for it unless points are drawn (tests/test_startup.py)
+    from scipy.stats import qmc
+
+    sampler = qmc.Sobol(d=_DIM, scramble=True, seed=seed)
+    if batch:
+        sampler.fast_forward(batch * SOBOL_BATCH)  # the same points as drawing the batches before
+    u = sampler.random(SOBOL_BATCH)
+    if path is not None:
+        try:
+            write_atomic(path, lambda f: np.save(f, u, allow_pickle=False))
+        except OSError:
+            pass  # a read-only or full disk: the points are used, not kept
+    return u
 
 
 def crank_rocker_starts(n: int, config: ProblemConfig, seed: int = 0, max_draws: int = 1 << 20) -> np.ndarray:
@@ -14,21 +63,17 @@ def crank_rocker_starts(n: int, config: ProblemConfig, seed: int = 0, max_draws:
 
     With a fixed ground length (``config.ground_mm``) r1 is set to it.
     """
-    # scipy.stats takes ~0.25 s to import; imported here, not at the top, so that the
-    # modules that import this one (every IPOPT run of the CLI) do not pay for it unless
-    # starts are drawn (tests/test_startup.py)
-    from scipy.stats import qmc
-
     if n < 1:
         raise ValueError(f"n = {n!r}: expected at least one start")
-    sampler = qmc.Sobol(d=4, scramble=True, seed=seed)
     margin = config.grashof_margin_mm
+    lo, hi = np.asarray(config.lower_mm, dtype=float), np.asarray(config.upper_mm, dtype=float)
     kept: list[np.ndarray] = []
     drawn = 0
     while sum(len(k) for k in kept) < n:
         if drawn >= max_draws:
             raise RuntimeError(f"only {sum(len(k) for k in kept)} crank-rocker starts in {drawn} draws")
-        batch = qmc.scale(sampler.random(1024), config.lower_mm, config.upper_mm)
+        # scipy.stats.qmc.scale's arithmetic, written out so that it needs no scipy.stats
+        batch = sobol_batch(seed, drawn // SOBOL_BATCH) * (hi - lo) + lo
         drawn += len(batch)
         if config.ground_mm is not None:
             batch[:, 0] = config.ground_mm

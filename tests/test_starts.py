@@ -6,7 +6,7 @@ import pytest
 from formulation.design import LinkLengths
 from formulation.grashof import GrashofClass, classify, crank_rotation_margins
 from formulation.problem import ProblemConfig
-from solvers.starts import crank_rocker_starts
+from solvers.starts import SOBOL_BATCH, crank_rocker_starts, sobol_batch, sobol_file
 
 
 @pytest.mark.parametrize("config", [
@@ -65,3 +65,91 @@ def test_fixed_ground_sets_r1():
 def test_bad_count_is_an_error():
     with pytest.raises(ValueError, match="at least one start"):
         crank_rocker_starts(0, ProblemConfig())
+
+
+# --- the cache of scipy's Sobol draws (solvers.starts.sobol_batch) ---------------------
+
+def _scipy_stream(seed: int, batches: int) -> np.ndarray:
+    """scipy's own points, drawn one batch after another from one sampler: the reference
+    the cached (and fast-forwarded) batches must equal bitwise."""
+    from scipy.stats import qmc
+
+    sampler = qmc.Sobol(d=4, scramble=True, seed=seed)
+    return np.stack([sampler.random(SOBOL_BATCH) for _ in range(batches)])
+
+
+@pytest.fixture
+def empty_cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("ANKLE_DESIGN_CACHE", str(tmp_path / "cache"))
+    return tmp_path / "cache"
+
+
+@pytest.mark.parametrize("seed", [0, 7, 2**32 - 1])
+def test_drawn_and_cached_batches_are_scipys_points(empty_cache, seed):
+    reference = _scipy_stream(seed, 3)
+    drawn = np.stack([sobol_batch(seed, b) for b in range(3)])  # empty cache: scipy, stored
+    np.testing.assert_array_equal(drawn, reference)
+    assert all(sobol_file(seed, b).is_file() for b in range(3))
+    read = np.stack([sobol_batch(seed, b) for b in range(3)])  # from the files
+    np.testing.assert_array_equal(read, reference)
+
+
+def test_the_starts_are_the_same_with_an_empty_and_a_warm_cache(empty_cache):
+    # and the same as scaling scipy's stream with scipy.stats.qmc.scale, bitwise
+    from scipy.stats import qmc
+
+    config = ProblemConfig(lower_mm=150.0, upper_mm=250.0, grashof_margin_mm=5.0)  # needs several batches
+    cold = crank_rocker_starts(400, config, seed=5)
+    warm = crank_rocker_starts(400, config, seed=5)
+    np.testing.assert_array_equal(cold, warm)
+    batches = len(list((empty_cache).rglob("d4-seed5-batch*.npy")))
+    assert batches > 1
+    points = qmc.scale(_scipy_stream(5, batches).reshape(-1, 4), config.lower_mm, config.upper_mm)
+    ok = np.all(np.stack(crank_rotation_margins(*points.T)) > config.grashof_margin_mm, axis=0)
+    np.testing.assert_array_equal(cold, points[ok][:400])
+
+
+@pytest.mark.parametrize("damage", ["truncated", "text", "wrong-shape", "outside-unit-cube", "nan", "int"])
+def test_a_damaged_cache_file_is_drawn_again(empty_cache, damage):
+    path = sobol_file(3, 0)
+    path.parent.mkdir(parents=True)
+    good = _scipy_stream(3, 1)[0]
+    if damage == "truncated":
+        np.save(path, good)
+        path.write_bytes(path.read_bytes()[:200])
+    elif damage == "text":
+        path.write_text("not an array")
+    else:
+        bad = {"wrong-shape": good[:512], "outside-unit-cube": good + 0.5,
+               "nan": np.where(good > 0.9, np.nan, good), "int": (good * 10).astype(np.int64)}[damage]
+        np.save(path, bad)
+    np.testing.assert_array_equal(sobol_batch(3, 0), good)
+    np.testing.assert_array_equal(np.load(path), good)  # and stored in its place
+
+
+def test_the_cache_is_named_by_scipys_version_and_the_seed(empty_cache):
+    import scipy
+
+    path = sobol_file(11, 2)
+    assert path.parent == empty_cache / f"sobol-scipy-{scipy.__version__}"
+    assert path.name == "d4-seed11-batch2.npy"
+    # points stored for another scipy version are not read
+    other = empty_cache / "sobol-scipy-0.0.0" / path.name
+    other.parent.mkdir(parents=True)
+    np.save(other, np.full((SOBOL_BATCH, 4), 0.5))
+    np.testing.assert_array_equal(sobol_batch(11, 2), _scipy_stream(11, 3)[2])
+
+
+def test_an_unwritable_cache_still_gives_scipys_points(tmp_path, monkeypatch):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    monkeypatch.setenv("ANKLE_DESIGN_CACHE", str(blocker / "cache"))  # below a file: mkdir fails
+    np.testing.assert_array_equal(sobol_batch(4, 0), _scipy_stream(4, 1)[0])
+
+
+def test_a_seed_that_is_not_an_integer_is_not_cached(empty_cache):
+    assert sobol_file(np.random.default_rng(1), 0) is None
+    assert sobol_file(True, 0) is None
+    a = sobol_batch(np.random.default_rng(1), 0)
+    np.testing.assert_array_equal(a, sobol_batch(np.random.default_rng(1), 0))
+    assert not empty_cache.exists()

@@ -6,9 +6,11 @@ matplotlib, scipy.optimize, scipy.stats, pandas, dask, tabulate and tqdm each ta
 of them. They are imported where they are used: the CLI builds only the named subcommand's
 options (studies/cli.py), matplotlib is imported where a figure is drawn (studies/figures.py),
 scipy.optimize where the loop closure is solved (formulation/loop_closure.py), scipy.stats
-where Sobol starts are drawn (solvers/starts.py).
+where Sobol starts are drawn (solvers/starts.py), and only when the cache folder does not
+hold the draws yet.
 """
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -61,11 +63,28 @@ def test_module_import_is_light(module):
     assert _heavy_after(f"import {module}\n") == []
 
 
-def test_whole_optimize_run_draws_no_figures_tables_or_frames():
-    """The real run, solve included. scipy.stats (and the scipy.optimize it imports) is
-    expected: the starts are scipy's scrambled Sobol points (solvers/starts.py)."""
+def test_whole_optimize_run_imports_scipy_stats_only_to_draw_the_starts(tmp_path):
+    """The real run, solve included, twice on one empty cache folder: the first draws the
+    Sobol points with scipy.stats (and the scipy.optimize it imports) and stores them, the
+    second reads them and imports none of HEAVY; both print the same start and optimum.
+    (Interpreted pieces, so that the empty folder costs no compiling.)"""
     code = """
+import contextlib, io
 from studies import cli
-assert cli.main(["optimize", "--starts", "1", "--json"]) == 0
+out = io.StringIO()
+with contextlib.redirect_stdout(out):
+    assert cli.main(["optimize", "--starts", "1", "--json"]) == 0
+d = json.loads(out.getvalue())
+print(json.dumps([d["x0"], d["x"], d["fun"]]))
 """
-    assert set(_heavy_after(code)) <= {"scipy.stats", "scipy.optimize"}
+    env = {"ANKLE_DESIGN_CACHE": str(tmp_path / "cache"), "ANKLE_DESIGN_COMPILE": "0"}
+    runs = []
+    for _ in range(2):
+        proc = subprocess.run([sys.executable, "-c", "import json\n" + code + REPORT.format(HEAVY=HEAVY)],
+                              cwd=ROOT, capture_output=True, text=True, timeout=120, env={**os.environ, **env})
+        assert proc.returncode == 0, proc.stderr
+        runs.append([json.loads(line) for line in proc.stdout.splitlines()[-2:]])
+    (first, first_heavy), (second, second_heavy) = runs
+    assert "scipy.stats" in first_heavy and set(first_heavy) <= {"scipy.stats", "scipy.optimize"}
+    assert second_heavy == []
+    assert first == second
