@@ -94,19 +94,25 @@ def test_drawn_and_cached_batches_are_scipys_points(empty_cache, seed):
     np.testing.assert_array_equal(read, reference)
 
 
-def test_the_starts_are_the_same_with_an_empty_and_a_warm_cache(empty_cache):
-    # and the same as scaling scipy's stream with scipy.stats.qmc.scale, bitwise
+def _scipy_starts(n: int, config: ProblemConfig, seed: int, batches: int) -> np.ndarray:
+    """The first ``n`` crank-rockers of scipy's stream scaled by scipy.stats.qmc.scale."""
     from scipy.stats import qmc
 
+    points = qmc.scale(_scipy_stream(seed, batches).reshape(-1, 4), config.lower_mm, config.upper_mm)
+    ok = np.all(np.stack(crank_rotation_margins(*points.T)) > config.grashof_margin_mm, axis=0)
+    assert ok.sum() >= n
+    return points[ok][:n]
+
+
+def test_the_starts_are_the_same_with_an_empty_and_a_warm_cache(empty_cache):
+    # and the same as scaling scipy's stream with scipy.stats.qmc.scale, bitwise
     config = ProblemConfig(lower_mm=150.0, upper_mm=250.0, grashof_margin_mm=5.0)  # needs several batches
     cold = crank_rocker_starts(400, config, seed=5)
     warm = crank_rocker_starts(400, config, seed=5)
     np.testing.assert_array_equal(cold, warm)
     batches = len(list((empty_cache).rglob("d4-seed5-batch*.npy")))
     assert batches > 1
-    points = qmc.scale(_scipy_stream(5, batches).reshape(-1, 4), config.lower_mm, config.upper_mm)
-    ok = np.all(np.stack(crank_rotation_margins(*points.T)) > config.grashof_margin_mm, axis=0)
-    np.testing.assert_array_equal(cold, points[ok][:400])
+    np.testing.assert_array_equal(cold, _scipy_starts(400, config, 5, batches))
 
 
 @pytest.mark.parametrize("damage", ["truncated", "text", "wrong-shape", "outside-unit-cube", "nan", "int"])
@@ -153,3 +159,28 @@ def test_a_seed_that_is_not_an_integer_is_not_cached(empty_cache):
     a = sobol_batch(np.random.default_rng(1), 0)
     np.testing.assert_array_equal(a, sobol_batch(np.random.default_rng(1), 0))
     assert not empty_cache.exists()
+
+
+def test_processes_drawing_into_one_empty_cache_at_once_all_get_scipys_points(empty_cache):
+    """Real processes, started together on the same empty folder: each stores the batches
+    it draws under a temporary name and renames it into place, so every process reads
+    whole files; all print the same starts, and no temporary file is left behind."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    code = ("import json; from solvers.starts import crank_rocker_starts; "
+            "from formulation.problem import ProblemConfig; "
+            "print(json.dumps(crank_rocker_starts(300, ProblemConfig(lower_mm=150.0, upper_mm=250.0), "
+            "seed=9).tolist()))")
+    env = {**os.environ, "ANKLE_DESIGN_CACHE": str(empty_cache)}
+    procs = [subprocess.Popen([sys.executable, "-c", code], env=env, stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True) for _ in range(4)]
+    outs = [p.communicate(timeout=120) for p in procs]
+    assert all(p.returncode == 0 for p in procs), [e for _, e in outs]
+    starts = [np.array(json.loads(o)) for o, _ in outs]
+    for s in starts:
+        np.testing.assert_array_equal(s, starts[0])
+    np.testing.assert_array_equal(starts[0], _scipy_starts(300, ProblemConfig(lower_mm=150.0, upper_mm=250.0), 9, 8))
+    assert not [f for f in empty_cache.rglob("*") if f.name.startswith(".tmp-")]
