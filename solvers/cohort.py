@@ -217,9 +217,6 @@ class CohortDesignSolver:
         sel[np.arange(len(index)), index] = 1.0
         return ca.DM(sel)
 
-    def _setting_parameters(self, p, k: int):
-        return ca.vertcat(p[:_TARGET], p[_NP + k], p[_TARGET + 1:_NP])
-
     def _build(self):
         if self.derivatives == "autodiff":
             self._build_autodiff()
@@ -238,8 +235,10 @@ class CohortDesignSolver:
         if self.evaluation.mode == "compiled":
             hand, _ = compile_pieces(hand)
         nd = sum(count for _, count in built["design_groups"])
-        m, mh = built["m"], 2
-        per_setting = nd + (m + mh) * n
+        m, mh = built["m"], len(HAND_GROUPS)
+        # one setting's rows, in the NLP's order: (group, number of rows)
+        layout = list(built["design_groups"]) + [(gr, n) for gr in (*built["angle_groups"], *HAND_GROUPS)]
+        per_setting = sum(count for _, count in layout)
         x = ca.MX.sym("x", 3 + K + (1 if self.uses_epigraph else 0))
         p = ca.MX.sym("p", _NP + 2 * K)  # common parameters, K targets (rad), K crank-torque limits (N m)
         lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", K * per_setting)
@@ -249,7 +248,7 @@ class CohortDesignSolver:
         g, jac, f, grad, hess, hess_f = [], [], 0, 0, 0, 0
         lb, ub, self.slices = [], [], []
         for k in range(K):
-            sel, pk, limit = self._selection(k), self._setting_parameters(p, k), p[_NP + K + k]
+            sel, pk, limit = self._selection(k), self._setting_p(p, k), p[_NP + K + k]
             xk = ca.mtimes(sel, x)
             lam = lam_g[k * per_setting:(k + 1) * per_setting]
             lam_angle = ca.reshape(lam[nd:nd + m * n], n, m).T
@@ -268,12 +267,14 @@ class CohortDesignSolver:
             f = f + fns["objective"](xk, pk) / K
             grad = grad + ca.mtimes(sel.T, fns["objective_grad"](xk, pk)) / K
             hess_f = hess_f + ca.mtimes([sel.T, fns["objective_hess"](xk, pk), sel]) / K
-            self.slices.append(self._slices(built["design_groups"], built["angle_groups"], n, k * per_setting))
-            for group, count in (list(built["design_groups"]) + [(gr, n) for gr in built["angle_groups"]]
-                                 + [(gr, n) for gr in HAND_GROUPS]):
+            offset, sl = k * per_setting, {}
+            for group, count in layout:
                 lo, hi = ROW_BOUNDS[group]
                 lb.extend([lo] * count)
                 ub.extend([hi] * count)
+                sl[group] = slice(offset, offset + count)
+                offset += count
+            self.slices.append(sl)
         self.lbg, self.ubg = np.array(lb), np.array(ub)
         g, jac = ca.vertcat(*g), ca.vertcat(*jac)
         hess = lam_f * hess_f + hess
@@ -286,14 +287,6 @@ class CohortDesignSolver:
         }
         self._solver = ca.nlpsol("ankle_cohort", "ipopt", {"x": x, "p": p, "f": f, "g": g},
                                  {**self.options, **self.functions})
-
-    @staticmethod
-    def _slices(design_groups, angle_groups, n: int, offset: int) -> dict:
-        out = {}
-        for group, count in list(design_groups) + [(g, n) for g in angle_groups] + [(g, n) for g in HAND_GROUPS]:
-            out[group] = slice(offset, offset + count)
-            offset += count
-        return out
 
     def _build_autodiff(self):
         c, K, n = self.config, self.k, self.config.points
@@ -312,7 +305,7 @@ class CohortDesignSolver:
         offset = 0
         f = 0
         for k in range(K):
-            pk = ca.vertcat(p[:_TARGET], p[_NP + k], p[_TARGET + 1:_NP])
+            pk = self._setting_p(p, k)
             xk = self.setting_x(x, k)
             rk = [xk[i] * LENGTH_SCALE_M for i in range(4)]
             groups = {}
@@ -351,10 +344,11 @@ class CohortDesignSolver:
         base = parameter_vector(self.config, design)
         return np.concatenate([base, np.radians(targets), capacity / design.drive.ratio])
 
-    def _setting_p(self, p: np.ndarray, k: int) -> np.ndarray:
-        pk = p[:_NP].copy()
-        pk[_TARGET] = p[_NP + k]
-        return pk
+    @staticmethod
+    def _setting_p(p, k: int):
+        """Setting k's parameter vector from the cohort's ``p`` (numpy, or CasADi in the
+        builds): the common parameters with setting k's target swing in its place."""
+        return p[list(range(_TARGET)) + [_NP + k] + list(range(_TARGET + 1, _NP))]
 
     def bounds(self):
         c = self.config
