@@ -177,7 +177,6 @@ def test_grid_rows_through_the_buffer_equal_the_interpreted_map(config):
     """GridRows (the compiled map, evaluated into numpy through a CasADi buffer) against an
     ordinary call of the interpreted pieces' map; every call gives a new array."""
     from solvers.oracle import GridRows, over_angles
-    from formulation.cycle import crank_grid
 
     built, compiled, _ = prepared_pieces(config)
     grid_rows = GridRows(compiled, built["angle_groups"], config.points)
