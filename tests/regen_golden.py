@@ -1,4 +1,7 @@
-"""Regenerate the golden LaTeX files in tests/golden/: ``python -m tests.regen_golden``.
+"""Regenerate the golden files in tests/golden/: ``python -m tests.regen_golden``.
+
+The LaTeX renderer's fixed-input files (tests/test_latex.py) and the cells of every table
+that `reproduce --quick` writes (tests/test_reproduce_golden.py, one quick run, about a minute).
 
 The only way those files change; review ``git diff tests/golden`` before committing.
 """
@@ -11,4 +14,5 @@ import pytest
 if __name__ == "__main__":
     os.environ["REGEN_GOLDEN"] = "1"
     here = Path(__file__).parent
-    sys.exit(pytest.main(["-q", "-p", "no:cacheprovider", str(here / "test_latex.py"), "-k", "golden"]))
+    sys.exit(pytest.main(["-q", "-p", "no:cacheprovider", str(here / "test_latex.py"),
+                          str(here / "test_reproduce_golden.py"), "-k", "golden"]))
