@@ -232,13 +232,19 @@ class ExchangeDesignSolver:
         info = {"rounds": rounds, "slots_used": len(chosen), "inner": self.inner,
                 "inner_fallbacks": fallbacks, "nlpsol_time_s": nlpsol_time, **self.evaluation.as_extra()}
         if not converged:
-            message = status
+            message, checked = status, {}
             if all(math.isfinite(v) for v in lengths_mm):
-                message += "; " + unverified_summary(verify(lengths_mm, config, design), config)
+                check = verify(lengths_mm, config, design)
+                message += "; " + unverified_summary(check, config)
+                # the fine-grid numbers of the design it stopped at, as the full-grid solvers report them
+                checked = dict(max_violation=check.max_violation, verify_tolerance=check.tolerance,
+                               rocker_range_deg=check.rocker_range_deg,
+                               transmission_angle_extremes_deg=check.transmission_angle_extremes_deg)
+                info["worst_group"] = check.worst_group
             return DesignResult(solver=self.solver_name, objective=config.objective, x=lengths_mm,
                                 fun=math.nan, success=False, converged=False, status=status,
                                 message=message, nit=nit, nfev=nfev, wall_time_s=time.perf_counter() - t0,
-                                x0=tuple(map(float, x0_mm)), seed=seed, extra=info)
+                                x0=tuple(map(float, x0_mm)), seed=seed, extra=info, **checked)
         exchanged = state["settled"]
         check = verify(lengths_mm, config, design)
         # the last round's full-grid rows are those of the answer
