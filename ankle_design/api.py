@@ -329,7 +329,7 @@ class PatientsConfig:
 
     ``patients`` is a tuple of ``(id, Patient)`` (see :func:`read_cohort` for a CSV file);
     ``lengths_mm`` the device (mm, a crank-rocker); ``redesign`` also designs a device per
-    patient by IPOPT (objective ``torque``) with target swing = ROM x ``safety_fraction``,
+    patient by SQP, IPOPT behind it (objective ``torque``) with target swing = ROM x ``safety_fraction``,
     lengths in ``bounds_mm`` and ``points`` crank angles.
     """
 
@@ -361,11 +361,14 @@ class PatientsConfig:
 
         return Design(lengths=require_crank_rocker(LinkLengths.from_mm(*self.lengths_mm)))
 
-    def _args(self):
-        import argparse
+    def study_config(self):
+        """The cohort study these options run (in this process)."""
+        from studies.patient_cohort import CohortStudyConfig
 
-        return argparse.Namespace(mounting=self.mounting, safety_fraction=self.safety_fraction,
-                                  points=self.points, bounds_mm=list(self.bounds_mm))
+        return CohortStudyConfig(patients=self.patients, design_mm=tuple(self.lengths_mm), model=self.model,
+                                 mounting=self.mounting, redesign=self.redesign,
+                                 safety_fraction=self.safety_fraction, points=self.points,
+                                 bounds_mm=tuple(self.bounds_mm), jobs=1)
 
 
 def read_cohort(path) -> tuple:
@@ -399,20 +402,14 @@ def patients(config: PatientsConfig, out_dir) -> StudyResult:
     >>> list(df["id"]), bool(df["hand_torque_nm"][0] > 0)
     (['tall'], True)
     """
-    from studies import patients as study
+    from studies import patient_cohort, patient_rows
 
     out = _out(out_dir)
-    args = config._args()
-    prepared = study.Prepared("cohort", config.design(), config.model, config.patients, out)
-    solver = study._solver(args) if config.redesign else None
-    rows = study.evaluate(config.patients, prepared, args, solver)
-    caption = study.COHORT_CAPTION.format(device=study._device_text(prepared.design),
-                                          fos=prepared.design.safety_factor)
-    study.write_cohort(out, "patients", rows, caption, solver is not None)
-    public = study._jsonable([{k: v for k, v in r.items()} for r in rows])
-    for r in public:
-        if isinstance(r.get("redesign"), dict):
-            r["redesign"].pop("_result", None)
+    design = config.design()
+    cohort = patient_cohort.run(config.study_config(), out)
+    caption = patient_rows.COHORT_CAPTION.format(device=patient_rows.device_text(design), fos=design.safety_factor)
+    patient_cohort.write_outputs(cohort, "patients", caption, config.redesign)
+    public = list(cohort.rows())
     return StudyResult("patients", {"patients": public}, out, out / "patients.csv")
 
 

@@ -25,6 +25,13 @@ partial record, an ``error`` record, or one made with other settings or code is 
 and never counted. Records are written by the process that called :func:`run` (workers
 return them), so a cluster's workers need no shared file system.
 
+A study whose config is large (a cohort's patients, which its plan cuts into the cases)
+defines ``case_config(config)``: the part of the config that ``solve_case`` needs, the one
+sent to the workers and kept in each record (default: the whole config). A study of many
+cases can leave its records on disk (``keep_records=False``): the outcome then lists no
+records and :func:`iter_records` reads them back one at a time, in plan order, so that the
+caller's memory does not grow with the number of cases.
+
 A study may also define ``case_cost(case, config) -> float``, a rough estimate of a case's
 seconds: the cases then go to the workers longest first, in chunks of about the same cost
 (:func:`cost_chunks`), so that no long case is left to run alone at the end. It orders
@@ -248,6 +255,12 @@ def comparable(record: dict) -> dict:
     return record
 
 
+def case_config(module, config):
+    """What of ``config`` goes to the workers and into the records (module docstring)."""
+    hook = getattr(module, "case_config", None)
+    return config if hook is None else hook(config)
+
+
 def _complete(partial: dict, study: str, config, settings: str, code: str) -> dict:
     return {"study": study, **partial, "settings_key": settings, "code_version": code,
             "config": dataclasses.asdict(config), "versions": versions()}
@@ -265,12 +278,20 @@ def _write(out_dir: Path, case, record: dict) -> dict:
 
 @dataclass(frozen=True)
 class Outcome:
-    """What :func:`run` did: every planned case's record in plan order, and the counts."""
+    """What :func:`run` did: every planned case's record in plan order (none when the run
+    left them on disk, ``keep_records=False``: :func:`iter_records`), and the counts."""
 
     records: list
     ran: int
     reused: int
     wall_time_s: float
+
+
+def iter_records(out_dir, cases: Sequence):
+    """The records of ``cases`` read back from ``out_dir`` one at a time, in the given
+    order (a missing or unreadable record gives None)."""
+    for case in cases:
+        yield load_record(record_path(out_dir, case))
 
 
 def _pool(executor: Executor, n_cases: int):
@@ -283,14 +304,16 @@ def _pool(executor: Executor, n_cases: int):
         max_workers=workers, mp_context=multiprocessing.get_context("spawn")), workers
 
 
-def run(study: str, config, out_dir, executor: Executor | None = None, progress: bool = False) -> Outcome:
+def run(study: str, config, out_dir, executor: Executor | None = None, progress: bool = False,
+        keep_records: bool = True) -> Outcome:
     """Run every case of ``study``'s plan that has no finished record in ``out_dir``.
 
     ``study`` is the module's import name. Records are written here, as cases finish, so
     an interrupted run keeps every finished case. ``progress`` shows a tqdm bar on stderr
-    (only on a terminal).
+    (only on a terminal). ``keep_records=False``: the outcome lists no records (read them
+    with :func:`iter_records`), and this process holds none of them.
     """
-    outcome = run_many([(study, config, out_dir)], executor, progress=progress)[0]
+    outcome = run_many([(study, config, out_dir)], executor, progress=progress, keep_records=keep_records)[0]
     if isinstance(outcome, BaseException):
         raise outcome
     return outcome
@@ -311,9 +334,10 @@ class _Run:
     todo: list
     t0: float
     done: float = 0.0
+    keep: bool = True
 
 
-def _start(study: str, config, out_dir) -> _Run:
+def _start(study: str, config, out_dir, keep_records: bool = True) -> _Run:
     module = importlib.import_module(study)
     out_dir = Path(out_dir)
     (out_dir / RECORDS_DIR).mkdir(parents=True, exist_ok=True)
@@ -328,10 +352,11 @@ def _start(study: str, config, out_dir) -> _Run:
     for case in cases:
         previous = load_record(record_path(out_dir, case))
         if is_finished(previous, case, settings, code):
-            records[case.name] = previous
+            records[case.name] = previous if keep_records else None
         else:
             todo.append(case)
-    return _Run(study, module, config, out_dir, cases, settings, code, records, todo, t0)
+    return _Run(study, module, case_config(module, config), out_dir, cases, settings, code, records, todo, t0,
+                keep=keep_records)
 
 
 def _tasks(runs: Sequence[_Run], workers: int) -> list[tuple[int, list]]:
@@ -352,12 +377,13 @@ def _tasks(runs: Sequence[_Run], workers: int) -> list[tuple[int, list]]:
     return [(k, chunk) for k, r in busy for chunk in chunks(r.todo, workers)]
 
 
-def run_many(studies: Sequence[tuple], executor: Executor | None = None, progress: bool = False) -> list:
+def run_many(studies: Sequence[tuple], executor: Executor | None = None, progress: bool = False,
+             keep_records: bool = True) -> list:
     """:func:`run` for several ``(study, config, out_dir)`` on one executor: one pool for
     all, their cases balanced together (longest first when the studies estimate costs). A
     study that cannot start (its plan raises) does not stop the others: its entry in the
     returned list is that exception, the others' their :class:`Outcome`."""
-    return submit_many(studies, executor, progress).outcomes()
+    return submit_many(studies, executor, progress, keep_records).outcomes()
 
 
 class Batch:
@@ -404,7 +430,7 @@ class Batch:
 
     def _finish(self, run: _Run, case, partial) -> None:
         record = _write(run.out_dir, case, _complete(partial, run.study, run.config, run.settings, run.code))
-        run.records[case.name] = record
+        run.records[case.name] = record if run.keep else None
         run.done = time.perf_counter()
         self._bar.update(1)
 
@@ -456,19 +482,21 @@ class Batch:
                 out.append(run)
                 continue
             end = run.done if run.todo else time.perf_counter()
-            out.append(Outcome(records=[run.records[c.name] for c in run.cases if c.name in run.records],
+            out.append(Outcome(records=[run.records[c.name] for c in run.cases if c.name in run.records
+                                        and run.keep],
                                ran=len(run.todo), reused=n_reused, wall_time_s=max(0.0, end - run.t0)))
         return out
 
 
-def submit_many(studies: Sequence[tuple], executor: Executor | None = None, progress: bool = False) -> Batch:
+def submit_many(studies: Sequence[tuple], executor: Executor | None = None, progress: bool = False,
+                keep_records: bool = True) -> Batch:
     """Start :func:`run_many`'s work and return at once (a serial executor runs it here
     first): :meth:`Batch.outcomes` waits for the results, :meth:`Batch.cancel` drops what
     has not started."""
     runs: list = []
     for study, config, out_dir in studies:
         try:
-            runs.append(_start(study, config, out_dir))
+            runs.append(_start(study, config, out_dir, keep_records))
         except Exception as exc:  # reported for this study alone
             runs.append(exc)
     return Batch(runs, executor or Executor(), progress)

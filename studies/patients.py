@@ -52,29 +52,31 @@ import numpy as np
 from formulation.design import Design, LinkLengths
 from formulation.grashof import require_crank_rocker
 from formulation.patient import (ANKLE_RANGE_DEG, HEIGHT_RANGE_M, LOAD_CASES, MASS_RANGE_KG, MASS_TABLES,
-                                 MOUNTINGS, SEXES, LoadModel, Patient, PatientCheck, PatientError,
-                                 check_device, design_for, percentile_table, target_swing_deg)
+                                 MOUNTINGS, SEXES, LoadModel, Patient, PatientError, check_device,
+                                 percentile_table)
 from formulation.problem import MAX_POINTS, ProblemConfig
 
-from .atomic import write_text
+from . import engine, patient_cohort
+from .patient_cohort import BLOCK_SIZE, CohortStudyConfig
+from .patient_rows import (CHECK_POINTS, COHORT_CAPTION, CSV_COLUMNS, PAPER_LENGTHS_MM, TEX_COLUMNS,  # noqa: F401
+                           TEX_FORMATS, device_text, _jsonable, check_summary, flat_row, redesign, write_rows_csv)
 from .cohort_device import TABLE_COLUMNS as COHORT_TABLE_COLUMNS
 from .cohort_device import TABLE_FORMATS as COHORT_TABLE_FORMATS
 from .cohort_device import COHORT_OBJECTIVES, design_cohort_device, setting_rows, write_cohort_device
 from .validate import UsageError, check_count, check_range, finite_float, naming, prepare_out_dir
 
-PAPER_LENGTHS_MM = (280.0, 104.0, 235.0, 164.0)
-CHECK_POINTS = 3600  # crank angles of the check (0.1 deg)
 MAX_COHORT_ROWS = 10_000
 MAX_GRID = 60
 MAX_SETTINGS = 6  # crank holes of the cohort device (solvers.cohort.MAX_SETTINGS)
 DEFAULT_HEIGHTS_M = (1.45, 2.00)
 DEFAULT_MASSES_KG = (40.0, 150.0)
-REDESIGN_STARTS = 4
 # progressive therapy for the percentile patients' 80 deg window, the last kept at 0.9 of it
 REPRODUCE_SETTINGS_DEG = (40.0, 55.0, 72.0)
 # The paper's box is 100-300 mm; a swing of 0.9 x 35 deg needs a crank shorter than 100 mm
 # (r2 = 100, r4 = 300 mm swings about 39 deg), so the patient redesign lowers the floor.
 REDESIGN_BOUNDS_MM = (50.0, 300.0)
+REDESIGN_SOLVERS = ("sqp", "ipopt")
+MAX_BLOCK_SIZE = 100_000
 
 # Patient field -> command-line option / cohort CSV column
 OPTIONS = {"height_m": "--height-m", "mass_kg": "--mass-kg", "sex": "--sex",
@@ -119,7 +121,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                    help="where the swing sits in the patient's window: its middle at the window's middle "
                         "(the foot plate set per patient) or at neutral (default: %(default)s)")
     r = parser.add_argument_group("redesign")
-    r.add_argument("--redesign", action="store_true", help="also design a device for the patient(s) (IPOPT)")
+    r.add_argument("--redesign", action="store_true",
+                   help="also design a device for the patient(s) (--solver, IPOPT behind SQP)")
+    r.add_argument("--solver", choices=REDESIGN_SOLVERS, default="sqp",
+                   help="the redesign's NLP solver: sqp (the fast path, IPOPT when it fails) or ipopt "
+                        "(default: %(default)s)")
     r.add_argument("--safety-fraction", type=finite_float, default=0.9, metavar="S",
                    help="target swing = (P + D) * S, S in (0, 1] (default: %(default)s)")
     r.add_argument("--bounds-mm", nargs=2, type=finite_float, default=list(REDESIGN_BOUNDS_MM), metavar=("LO", "HI"),
@@ -140,6 +146,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                    help="sweep masses, kg (default: %(default)s)")
     m.add_argument("--grid", type=int, default=12, help=f"sweep points per axis, 2..{MAX_GRID} (default: %(default)s)")
     m.add_argument("--out", metavar="DIR", help="output directory (with --cohort, --percentiles, --sweep)")
+    m.add_argument("--block-size", type=int, default=BLOCK_SIZE, metavar="K",
+                   help=f"patients per record of --cohort / --percentiles, 1..{MAX_BLOCK_SIZE}: a killed run "
+                        "loses at most the blocks in progress (default: %(default)s)")
+    engine.add_executor_arguments(m)
+    m.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     c = parser.add_argument_group("one device for the cohort (with --cohort or --percentiles)")
     c.add_argument("--settings-deg", nargs="+", type=finite_float, default=None, metavar="D",
                    help=f"design one device with a crank hole per swing setting, deg, each in (0, 180), at most "
@@ -371,6 +382,10 @@ def prepare(args) -> Prepared:
     apply_config(args)
     check_count("--points", args.points, 8, MAX_POINTS, "crank angles of the NLP grid")
     check_count("--grid", args.grid, 2, MAX_GRID, "sweep points per axis")
+    check_count("--block-size", args.block_size, 1, MAX_BLOCK_SIZE, "patients per record")
+    if args.jobs is not None:
+        check_count("--jobs", args.jobs, 1, 256, "local processes")
+    engine.check_scheduler(args)
     with naming("--bounds-mm"):
         ProblemConfig(objective="torque", points=args.points, lower_mm=args.bounds_mm[0], upper_mm=args.bounds_mm[1])
     check_range("--safety-fraction", args.safety_fraction, 0.0, 1.0, "", lo_open=True,
@@ -426,72 +441,16 @@ def _settings(args) -> tuple:
 
 
 def _solver(args):
-    from solvers.ipopt import IpoptDesignSolver
-
-    return IpoptDesignSolver(ProblemConfig(objective="torque", points=args.points, lower_mm=args.bounds_mm[0],
-                                           upper_mm=args.bounds_mm[1]), prepare_warm_start=True)
+    return patient_cohort.redesign_solver(args.solver, args.points, args.bounds_mm)
 
 
-def redesign(patient: Patient, solver, model: LoadModel, safety_fraction: float = 0.9,
-             base: Design | None = None, mounting: str = "window_centre", warm=None) -> dict:
-    """The device designed for ``patient`` (module docstring) as a JSON-ready dict."""
-    from solvers.multistart import best_of_starts
-
-    design = design_for(patient, base, model)
-    config = dataclasses.replace(solver.config, target_range_deg=target_swing_deg(patient, safety_fraction),
-                                 rocker_min_mm=min(1000.0 * design.load.arm_m, solver.config.upper_mm))
-    res = solver.solve(PAPER_LENGTHS_MM, config=config, design=design)
-    if warm is not None:
-        # a neighbour's optimum (cohorts, sweeps) can lead to another, worse local optimum
-        # than the paper's design does: keep the better verified of the two
-        other = solver.solve(None, config=config, design=design, warm_start=warm)
-        if other.success and (not res.success or other.fun < res.fun):
-            res = other
-    if not res.success:
-        res = best_of_starts(solver, config, design, n_starts=REDESIGN_STARTS)
-    out = {"success": bool(res.success), "status": res.status, "message": res.message,
-           "target_range_deg": config.target_range_deg, "lengths_mm": [float(v) for v in res.x],
-           "rocker_range_deg": res.rocker_range_deg, "max_violation": res.max_violation,
-           "max_input_torque_nm": None, "hand_torque_nm": None, "verdict": None}
-    try:
-        lengths = require_crank_rocker(LinkLengths.from_mm(*res.x))
-    except ValueError:
-        return out | {"_result": res}
-    chk = check_device(patient, dataclasses.replace(base or Design(), lengths=lengths), model, mounting, CHECK_POINTS)
-    out.update(max_input_torque_nm=chk.max_input_torque_nm, hand_torque_nm=chk.hand_torque_nm,
-               torque_margin=chk.torque_margin, min_factor_of_safety=chk.min_factor_of_safety,
-               verdict=chk.verdict)
-    return out | {"_result": res}
-
-
-def check_summary(check: PatientCheck) -> dict:
-    """The one-patient JSON object (without ``redesign``)."""
-    p, rc = check.patient, check.range
-    return {
-        "patient": dataclasses.asdict(p),
-        "lengths_mm": check.design.lengths.as_mm(),
-        "load_n": check.design.load.force_n,
-        "load_arm_mm": 1000.0 * check.design.load.arm_m,
-        "max_input_torque_nm": check.max_input_torque_nm,
-        "hand_torque_nm": check.hand_torque_nm,
-        "available_arm_torque_nm": check.available_arm_torque_nm,
-        "torque_margin": check.torque_margin,
-        "max_stress_mpa": {k: v / 1e6 for k, v in check.max_stress_pa.items()},
-        "factor_of_safety": check.factor_of_safety,
-        "min_factor_of_safety": check.min_factor_of_safety,
-        "required_factor_of_safety": check.design.safety_factor,
-        "weakest_link": check.weakest_link,
-        "device_swing_deg": rc.swing_deg,
-        "patient_rom_deg": p.rom_deg,
-        "mid_swing_ankle_deg": rc.centre_deg,
-        "plantar_reach_deg": rc.plantar_reach_deg,
-        "dorsi_reach_deg": rc.dorsi_reach_deg,
-        "plantar_margin_deg": rc.plantar_margin_deg,
-        "dorsi_margin_deg": rc.dorsi_margin_deg,
-        "range_exceeded": rc.exceeded,
-        "load_on_rocker": check.load_on_rocker,
-        "verdict": check.verdict,
-    }
+def cohort_config(args, prepared: Prepared) -> CohortStudyConfig:
+    """The cohort study of ``--cohort`` / ``--percentiles`` from the checked options."""
+    return CohortStudyConfig(patients=prepared.patients, design_mm=tuple(float(v) for v in args.design),
+                             model=prepared.model, mounting=args.mounting, redesign=bool(args.redesign),
+                             safety_fraction=args.safety_fraction, points=args.points,
+                             bounds_mm=tuple(args.bounds_mm), solver=args.solver, block_size=args.block_size,
+                             jobs=args.jobs, scheduler=args.scheduler)
 
 
 def _print_one(s: dict) -> None:
@@ -521,16 +480,6 @@ def _print_one(s: dict) -> None:
                   f"hand, verdict {rd['verdict']['overall']}")
 
 
-def _jsonable(obj):
-    if isinstance(obj, dict):
-        return {k: _jsonable(v) for k, v in obj.items() if not k.startswith("_")}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, (float, np.floating)):
-        return float(obj) if math.isfinite(obj) else None
-    return obj
-
-
 def evaluate(patients, prepared: Prepared, args, solver=None) -> list[dict]:
     """check_summary (+ redesign) per (id, patient)."""
     rows, warm = [], None
@@ -545,82 +494,6 @@ def evaluate(patients, prepared: Prepared, args, solver=None) -> list[dict]:
     return rows
 
 
-CSV_COLUMNS = ("id", "sex", "height_m", "mass_kg", "plantar_deg", "dorsi_deg", "strength_fraction", "load_n",
-               "load_arm_mm", "max_input_torque_nm", "hand_torque_nm", "available_arm_torque_nm", "torque_margin",
-               "min_factor_of_safety", "weakest_link", "device_swing_deg", "patient_rom_deg", "plantar_margin_deg",
-               "dorsi_margin_deg", "range_exceeded", "verdict_torque", "verdict_stress", "verdict_range",
-               "verdict_fit", "verdict_overall")
-REDESIGN_COLUMNS = ("redesign_success", "redesign_r1_mm", "redesign_r2_mm", "redesign_r3_mm", "redesign_r4_mm",
-                    "redesign_rocker_range_deg", "redesign_max_input_torque_nm", "redesign_hand_torque_nm",
-                    "redesign_verdict")
-
-
-def flat_row(s: dict) -> dict:
-    p = s["patient"]
-    row = {"id": s["id"], "sex": p["sex"], "height_m": p["height_m"], "mass_kg": p["mass_kg"],
-           "plantar_deg": p["plantarflexion_deg"], "dorsi_deg": p["dorsiflexion_deg"],
-           "strength_fraction": p["strength_fraction"],
-           **{k: s[k] for k in CSV_COLUMNS if k in s}, "range_exceeded": s["range_exceeded"] or "",
-           **{f"verdict_{k}": v for k, v in s["verdict"].items()}}
-    rd = s.get("redesign")
-    if rd:
-        row.update({"redesign_success": rd["success"], "redesign_rocker_range_deg": rd["rocker_range_deg"],
-                    "redesign_max_input_torque_nm": rd["max_input_torque_nm"],
-                    "redesign_hand_torque_nm": rd["hand_torque_nm"],
-                    "redesign_verdict": (rd["verdict"] or {}).get("overall", "")})
-        row.update({f"redesign_r{i + 1}_mm": v for i, v in enumerate(rd["lengths_mm"])})
-    return row
-
-
-def write_rows_csv(path: Path, rows: list[dict], columns) -> Path:
-    buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=list(columns), extrasaction="ignore", lineterminator="\n")
-    w.writeheader()
-    for r in rows:
-        w.writerow({k: ("" if v is None else v) for k, v in r.items()})
-    return write_text(path, buf.getvalue())
-
-
-TEX_COLUMNS = [("id", "Patient"), ("height_m", "Height (m)"), ("mass_kg", "Mass (kg)"), ("load_n", "F_E (N)"),
-               ("load_arm_mm", "r_E (mm)"), ("hand_torque_nm", "Hand torque (N m)"),
-               ("available_arm_torque_nm", "Available (N m)"), ("torque_margin", "Torque margin"),
-               ("min_factor_of_safety", "Min. FoS"), ("patient_rom_deg", "ROM (°)"),
-               ("verdict_overall", "Verdict")]
-TEX_FORMATS = {"height_m": ".3f", "mass_kg": ".1f", "load_n": ".1f", "load_arm_mm": ".1f", "hand_torque_nm": ".3f",
-               "available_arm_torque_nm": ".1f", "torque_margin": ".1f", "min_factor_of_safety": ".1f",
-               "patient_rom_deg": ".0f", "redesign_hand_torque_nm": ".3f", "redesign_rocker_range_deg": ".2f"}
-
-
-def write_table_tex(path: Path, flat: list[dict], caption: str, label: str, redesigned: bool) -> Path:
-    from .latex import write_table
-
-    columns = list(TEX_COLUMNS)
-    if redesigned:
-        columns += [("redesign_rocker_range_deg", "Redesign swing (°)"),
-                    ("redesign_hand_torque_nm", "Redesign hand torque (N m)")]
-    keys = {k for k, _ in columns}
-    return write_table(flat, columns, path, caption, label, {k: v for k, v in TEX_FORMATS.items() if k in keys})
-
-
-def write_cohort(out: Path, name: str, rows: list[dict], caption: str, redesigned: bool) -> list[Path]:
-    flat = [flat_row(r) for r in rows]
-    cols = CSV_COLUMNS + (REDESIGN_COLUMNS if redesigned else ())
-    return [write_rows_csv(out / f"{name}.csv", flat, cols),
-            write_table_tex(out / f"{name}.tex", flat, caption, f"tab:{name}", redesigned),
-            write_text(out / f"{name}.json", json.dumps(_jsonable(rows), indent=1) + "\n")]
-
-
-COHORT_CAPTION = ("The device {device} checked for each patient: leg load F_E at r_E from O4, the peak hand "
-                  "torque through the 11:33 chain against the available arm torque (margin = available / "
-                  "needed), the smallest factor of safety of the links (required {fos:g}), the patient's ankle "
-                  "range of motion and the overall verdict (torque, stress and range of motion).")
-
-
-def _device_text(design: Design) -> str:
-    return " / ".join(f"{v:g}" for v in design.lengths.as_mm()) + " mm"
-
-
-# --- the population sweep ----------------------------------------------------------------------
 
 def sweep(design: Design, model: LoadModel, heights_m, masses_kg, base: dict, mounting: str,
           points: int = CHECK_POINTS, solver=None, safety_fraction: float = 0.9) -> dict:
@@ -730,7 +603,7 @@ def write_sweep(out: Path, design: Design, model: LoadModel, args, dpi: int = 15
     paths = [write_rows_csv(out / "sweep.csv", rows, rows[0].keys())]
     titles = {**SWEEP_TITLES, **(REDESIGN_TITLES if solver is not None else {})}
     for q, title in titles.items():
-        prefix = "" if q in REDESIGN_TITLES else f"{_device_text(design)}: "
+        prefix = "" if q in REDESIGN_TITLES else f"{device_text(design)}: "
         paths += plot_heat_maps(heights, masses, grids, q, out / f"sweep_{q}", title=prefix + title, dpi=dpi)
     return {"paths": paths, "grids": grids, "heights_m": heights, "masses_kg": masses}
 
@@ -753,10 +626,10 @@ def execute(args, prepared: Prepared) -> int:
                       f"{'all pass' if s['all_pass'] else 'some fail'}")
             print(f"wrote {len(res['paths'])} files in {prepared.out_dir}")
         return 0
-    solver = _solver(args) if args.redesign else None
-    rows = evaluate(prepared.patients, prepared, args, solver)
-    failed_redesign = any(not r["redesign"]["success"] for r in rows if "redesign" in r)
     if prepared.mode == "one":
+        solver = _solver(args) if args.redesign else None
+        rows = evaluate(prepared.patients, prepared, args, solver)
+        failed_redesign = any(not r["redesign"]["success"] for r in rows if "redesign" in r)
         s = {k: v for k, v in rows[0].items() if k != "id"}
         if args.json:
             print(json.dumps(_jsonable(s)))
@@ -764,19 +637,29 @@ def execute(args, prepared: Prepared) -> int:
             _print_one(s)
         return 1 if failed_redesign else 0
     name = "patients" if prepared.mode == "cohort" else "percentiles"
-    caption = COHORT_CAPTION.format(device=_device_text(prepared.design), fos=prepared.design.safety_factor)
+    caption = COHORT_CAPTION.format(device=device_text(prepared.design), fos=prepared.design.safety_factor)
     if prepared.mode == "percentiles":
         caption += (" Patients: NHANES 2021-2023 adults, the same percentile of height and mass (a convention, "
                     "not a joint percentile).")
-    paths = write_cohort(prepared.out_dir, name, rows, caption, solver is not None)
+    cohort = patient_cohort.run(cohort_config(args, prepared), prepared.out_dir, progress=not args.no_progress)
+    if cohort.reused_patients:
+        print(f"ankle-design patients: reused the finished records of {cohort.reused_patients} of "
+              f"{cohort.patients} patients in {prepared.out_dir / engine.RECORDS_DIR}", file=sys.stderr)
+    paths = patient_cohort.write_outputs(cohort, name, caption, bool(args.redesign))
+    failed_redesign = any(not r["redesign"]["success"] for r in cohort.rows() if "redesign" in r)
     if args.json:
-        print(json.dumps(_jsonable(rows)))
+        patient_cohort.print_json_rows(cohort.rows())
     else:
-        for r in rows:
+        for i, r in enumerate(cohort.rows()):
+            if i == patient_cohort.TEX_MAX_ROWS:
+                print(f"... and {cohort.patients - i} more patients (every row in {paths[0]})")
+                break
             print(f"{r['id']:14s} hand {r['hand_torque_nm']:.3f} N m (x{r['torque_margin']:.1f}), FoS "
                   f"{r['min_factor_of_safety']:.1f}, swing {r['device_swing_deg']:.1f}/{r['patient_rom_deg']:g} deg: "
                   f"{r['verdict']['overall']}")
         print(f"wrote {', '.join(str(p) for p in paths)}")
+    if cohort.errors:
+        return engine.report_errors("patients", cohort.errors, prepared.out_dir)
     failed_device = False
     if prepared.settings_deg:
         device = design_cohort_device(prepared.patients, prepared.settings_deg, prepared.model, prepared.design,
@@ -818,7 +701,7 @@ def reproduce_section(ctx) -> None:
     rows += [{"id": pid, **check_summary(check_device(p, design, model))} for pid, p in percentile_cohort()]
     flat = [flat_row(r) for r in rows]
     ctx.table("patients_percentiles", flat, TEX_COLUMNS,
-              COHORT_CAPTION.format(device=_device_text(design), fos=design.safety_factor)
+              COHORT_CAPTION.format(device=device_text(design), fos=design.safety_factor)
               + " Rows: the paper's 1.80 m, 150 kg subject (a man), then NHANES 2021-2023 adults with the "
                 "same percentile of height and mass (a convention, not a joint percentile); ankle window "
                 "50/30 deg, full strength, Winter's foot + shank weight at the foot's centre of mass with "
@@ -829,7 +712,7 @@ def reproduce_section(ctx) -> None:
     grids = sweep(design, model, heights, masses, {}, "window_centre", points=720 if ctx.config.quick else CHECK_POINTS)
     ctx.figure("patients_torque_margin",
                f"Hand-torque margin (available arm torque / peak hand torque through the 11:33 chain) of the "
-               f"device {_device_text(design)} over heights {DEFAULT_HEIGHTS_M[0]:g}-{DEFAULT_HEIGHTS_M[1]:g} m "
+               f"device {device_text(design)} over heights {DEFAULT_HEIGHTS_M[0]:g}-{DEFAULT_HEIGHTS_M[1]:g} m "
                f"and masses {DEFAULT_MASSES_KG[0]:g}-{DEFAULT_MASSES_KG[1]:g} kg ({grid} x {grid} per sex; "
                "71 / 33 N m for men / women at full strength). Triangles: NHANES 5th/50th/95th percentile.",
                lambda stem: plot_heat_maps(heights, masses, grids, "torque_margin", stem,

@@ -191,14 +191,13 @@ def test_bad_patients_raise_naming_the_field(kwargs, words):
 
 # --- the redesign ----------------------------------------------------------------------------------
 
-def test_redesign_meets_the_patients_swing_on_the_fine_grid():
+@pytest.mark.parametrize("name", ["sqp", "ipopt"])
+def test_redesign_meets_the_patients_swing_on_the_fine_grid(name):
     from solvers.ipopt import IpoptDesignSolver
-    from studies.patients import _solver, redesign
+    from studies.patient_cohort import redesign_solver
+    from studies.patient_rows import redesign
 
-    class Args:
-        points, bounds_mm = 90, (50.0, 300.0)
-
-    solver = _solver(Args)
+    solver = redesign_solver(name, 90, (50.0, 300.0))
     builds = IpoptDesignSolver.builds
     stroke = Patient(1.55, 50.0, "female", plantarflexion_deg=20, dorsiflexion_deg=15, strength_fraction=0.5)
     tall = Patient(1.95, 120.0, "male", plantarflexion_deg=45, dorsiflexion_deg=25)

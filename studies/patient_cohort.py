@@ -1,0 +1,258 @@
+"""A cohort of patients checked, and redesigned, on the study engine: `ankle-design patients
+--cohort FILE` and `--percentiles` at population scale.
+
+The patients, in the order of the file, are cut into blocks of :data:`BLOCK_SIZE`; a block
+is one case of :mod:`studies.engine`, so its record (the block's patients and, per patient,
+the one-patient summary of :func:`studies.patients.check_summary` and the redesign) is
+written as soon as the block is done. A run that is killed keeps every finished block, and
+the same command then runs only the rest and says how many patients it reused. Blocks run
+in this process, on ``--jobs`` local processes or on a Dask cluster (``--scheduler``), with
+the same records everywhere: a block's patients are redesigned in order, each warm-started
+from the block's previous verified design, never from another block's.
+
+The outputs, ``patients.csv``, ``patients.json`` and ``patients.tex``, are written from the
+records one block at a time (streamed, atomically), so memory does not grow with the
+cohort: the records stay on disk. ``patients.tex`` lists every patient up to
+:data:`TEX_MAX_ROWS` rows (a LaTeX table beyond that fills pages no one reads); a larger
+cohort gets a table of how many patients pass each verdict instead.
+"""
+from __future__ import annotations
+
+import csv
+import dataclasses
+import hashlib
+import json
+import sys
+from collections import Counter
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from formulation.design import Design, LinkLengths
+from formulation.grashof import require_crank_rocker
+from formulation.patient import LoadModel, check_device
+from formulation.problem import ProblemConfig
+
+from . import engine
+from .atomic import atomic_path
+from .latex import write_table
+from .patient_rows import (CHECK_POINTS, CSV_COLUMNS, REDESIGN_COLUMNS, check_summary, flat_row, redesign,
+                           write_table_tex)
+from .report import jsonable
+
+BLOCK_SIZE = 50  # patients per case (a record): a killed run loses at most one block per worker
+TEX_MAX_ROWS = 200
+VERDICTS = ("torque", "stress", "range", "fit", "overall")
+
+
+@dataclass(frozen=True)
+class PatientBlock:
+    """One case: consecutive patients of the cohort, from row ``first`` (0-based) on."""
+
+    name: str
+    first: int
+    patients: tuple  # ((id, Patient), ...)
+
+
+@dataclass(frozen=True)
+class CohortStudyConfig:
+    """A cohort run: the patients, the device checked (mm), the load model and mounting, and
+    with ``redesign`` the device designed per patient (objective torque, target swing = ROM x
+    ``safety_fraction``, lengths in ``bounds_mm``, ``points`` crank angles, ``solver``)."""
+
+    patients: tuple = ()
+    design_mm: tuple = (280.0, 104.0, 235.0, 164.0)
+    model: LoadModel = field(default_factory=LoadModel)
+    mounting: str = "window_centre"
+    redesign: bool = False
+    safety_fraction: float = 0.9
+    points: int = 360
+    bounds_mm: tuple = (50.0, 300.0)
+    solver: str = "sqp"
+    block_size: int = BLOCK_SIZE
+    jobs: int | None = 1
+    scheduler: str | None = None
+
+    def __post_init__(self):
+        if isinstance(self.block_size, bool) or not isinstance(self.block_size, int) or self.block_size < 1:
+            raise ValueError(f"block_size = {self.block_size!r}: expected a whole number of patients >= 1")
+        if self.solver not in ("sqp", "ipopt"):
+            raise ValueError(f"solver = {self.solver!r}: expected sqp or ipopt")
+        engine.Executor.of(self.jobs, self.scheduler)  # validates both
+
+    @property
+    def executor(self) -> engine.Executor:
+        return engine.Executor.of(self.jobs, self.scheduler)
+
+    def design(self) -> Design:
+        return Design(lengths=require_crank_rocker(LinkLengths.from_mm(*self.design_mm)))
+
+
+# --- the study on the engine ---------------------------------------------------------------------
+
+def plan(config: CohortStudyConfig) -> list[PatientBlock]:
+    n, size = len(config.patients), config.block_size
+    width = max(6, len(str(n)))
+    return [PatientBlock(f"patients-{i:0{width}d}-{min(i + size, n) - 1:0{width}d}", i,
+                         tuple(config.patients[i:i + size])) for i in range(0, n, size)]
+
+
+def case_config(config: CohortStudyConfig) -> CohortStudyConfig:
+    """The config without its patients (each block carries its own) and without where it runs."""
+    return dataclasses.replace(config, patients=(), jobs=1, scheduler=None)
+
+
+def settings_key(config: CohortStudyConfig) -> str:
+    """Everything a block's result depends on besides its patients."""
+    c = dataclasses.asdict(case_config(config))
+    for k in ("block_size", "jobs", "scheduler"):
+        c.pop(k)
+    if not config.redesign:
+        for k in ("safety_fraction", "points", "bounds_mm", "solver"):
+            c.pop(k)
+    return hashlib.sha256(json.dumps(jsonable(c), sort_keys=True).encode()).hexdigest()[:16]
+
+
+def redesign_solver(solver: str, points: int, bounds_mm):
+    """The NLP solver of the redesign: objective torque on ``points`` crank angles, lengths in
+    ``bounds_mm``; ``sqp`` (the fast path, IPOPT behind it) or ``ipopt``."""
+    problem = ProblemConfig(objective="torque", points=points, lower_mm=bounds_mm[0], upper_mm=bounds_mm[1])
+    if solver == "sqp":
+        from solvers.sqp import SqpDesignSolver
+
+        return SqpDesignSolver(problem)
+    from solvers.ipopt import IpoptDesignSolver
+
+    return IpoptDesignSolver(problem, prepare_warm_start=True)
+
+
+def _redesign_solver(config: CohortStudyConfig, cache: dict):
+    """One solver per process and structure, built once and re-solved per patient."""
+    key = ("redesign", config.solver, config.points, tuple(config.bounds_mm))
+    if key not in cache:
+        cache[key] = redesign_solver(config.solver, config.points, config.bounds_mm)
+    return cache[key]
+
+
+def solve_case(case: PatientBlock, config: CohortStudyConfig, cache: dict) -> dict:
+    """``{"rows": [...]}``: per patient the id, :func:`studies.patients.check_summary` and,
+    with ``redesign``, the redesign (warm-started from the block's previous verified one)."""
+
+    design = config.design()
+    solver = _redesign_solver(config, cache) if config.redesign else None
+    rows, warm = [], None
+    for pid, patient in case.patients:
+        row = {"id": pid, **check_summary(check_device(patient, design, config.model, config.mounting,
+                                                       CHECK_POINTS))}
+        if solver is not None:
+            rd = redesign(patient, solver, config.model, config.safety_fraction, design, config.mounting, warm)
+            warm = rd["_result"] if rd["success"] else warm
+            row["redesign"] = {k: v for k, v in rd.items() if not k.startswith("_")}
+        rows.append(row)
+    return {"rows": rows}
+
+
+def case_cost(case: PatientBlock, config: CohortStudyConfig) -> float:
+    """Rough seconds (orders the work only): the patients of the block."""
+    return len(case.patients) * (0.05 if config.redesign else 0.01)
+
+
+def aggregate(records, config: CohortStudyConfig) -> dict:
+    """Counts over the records, one at a time: patients, each verdict's passes, failed redesigns."""
+    n, passed, failed_redesign = 0, Counter(), 0
+    for rec in records:
+        for row in rec["result"]["rows"]:
+            n += 1
+            passed.update(k for k in VERDICTS if row["verdict"][k] == "pass")
+            failed_redesign += bool(row.get("redesign")) and not row["redesign"]["success"]
+    return {"patients": n, "passed": {k: passed[k] for k in VERDICTS}, "failed_redesign": failed_redesign}
+
+
+# --- running it and the outputs ------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class CohortRun:
+    """A finished cohort run: its blocks, the engine's outcome (ran / reused blocks), the
+    patients whose blocks were reused, and the names of the blocks that raised."""
+
+    out_dir: Path
+    cases: list
+    outcome: engine.Outcome
+    reused_patients: int
+    errors: list
+
+    @property
+    def patients(self) -> int:
+        return sum(len(c.patients) for c in self.cases)
+
+    def records(self):
+        """The finished blocks' records, from disk, one at a time, in the cohort's order."""
+        return (r for r in engine.iter_records(self.out_dir, self.cases) if r is not None and r.get("status") == "ok")
+
+    def rows(self):
+        """Every finished patient's row, one block at a time."""
+        for rec in self.records():
+            yield from rec["result"]["rows"]
+
+
+def run(config: CohortStudyConfig, out_dir, progress: bool = False) -> CohortRun:
+    """Run the blocks that have no finished record under ``out_dir/records``; the records
+    stay on disk (:meth:`CohortRun.rows`)."""
+    out_dir = Path(out_dir)
+    cases = plan(config)
+    settings, code = settings_key(config), engine.code_version()
+    reused = sum(len(c.patients) for c in cases
+                 if engine.is_finished(engine.load_record(engine.record_path(out_dir, c)), c, settings, code))
+    outcome = engine.run(__name__, config, out_dir, config.executor, progress=progress, keep_records=False)
+    failed = [c.name for c, r in zip(cases, engine.iter_records(out_dir, cases))
+              if r is None or r.get("status") != "ok"]
+    return CohortRun(out_dir, cases, outcome, reused, failed)
+
+
+def _json_array(rows, stream) -> None:
+    """``json.dumps(list(rows), indent=1)`` written element by element (the same text)."""
+    first = True
+    for row in rows:
+        stream.write("[\n" if first else ",\n")
+        stream.write("\n".join(" " + line for line in json.dumps(row, indent=1).split("\n")))
+        first = False
+    stream.write("[]" if first else "\n]")
+
+
+def print_json_rows(rows) -> None:
+    """``print(json.dumps(list(rows)))`` written row by row (the same text)."""
+    sys.stdout.write("[")
+    for i, row in enumerate(rows):
+        sys.stdout.write((", " if i else "") + json.dumps(row))
+    sys.stdout.write("]\n")
+
+
+def write_outputs(cohort: CohortRun, name: str, caption: str, redesigned: bool) -> list[Path]:
+    """``<name>.csv``, ``<name>.json`` and ``<name>.tex`` from the records, streamed and
+    atomic: each file whole or not there."""
+    out = cohort.out_dir
+    columns = list(CSV_COLUMNS + (REDESIGN_COLUMNS if redesigned else ()))
+    paths = [out / f"{name}.csv", out / f"{name}.tex", out / f"{name}.json"]
+    with atomic_path(paths[0]) as tmp, open(tmp, "w", encoding="utf-8", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=columns, extrasaction="ignore", lineterminator="\n")
+        w.writeheader()
+        for row in cohort.rows():
+            w.writerow({k: ("" if v is None else v) for k, v in flat_row(row).items()})
+    with atomic_path(paths[2]) as tmp, open(tmp, "w", encoding="utf-8") as f:
+        _json_array(cohort.rows(), f)
+        f.write("\n")
+    if cohort.patients <= TEX_MAX_ROWS:
+        write_table_tex(paths[1], [flat_row(r) for r in cohort.rows()], caption, f"tab:{name}", redesigned)
+    else:
+        write_verdict_table(paths[1], aggregate(cohort.records(), None), caption, f"tab:{name}")
+    return paths
+
+
+def write_verdict_table(path: Path, counts: dict, caption: str, label: str) -> Path:
+    """How many patients pass each verdict (a cohort too large to list)."""
+    n = counts["patients"]
+    rows = [{"verdict": k, "passed": counts["passed"][k], "failed": n - counts["passed"][k],
+             "share": 100.0 * counts["passed"][k] / n} for k in VERDICTS]
+    return write_table(rows, [("verdict", "Verdict"), ("passed", "Pass"), ("failed", "Fail"),
+                              ("share", "Pass (%)")], path,
+                       caption + f" {n} patients: too many to list (more than {TEX_MAX_ROWS}); "
+                       f"{path.with_suffix('.csv').name} has every row.", label, {"share": ".1f"})

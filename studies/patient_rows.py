@@ -1,0 +1,181 @@
+"""One patient's row of the patient studies: the device checked for them, the device
+designed for them, and the row as the CSV file, the JSON file and the LaTeX table hold it.
+
+:func:`check_summary` is the one-patient JSON object of ``ankle-design patients --json``;
+:func:`redesign` the device designed for a patient (objective torque, the target swing their
+ankle window allows); :func:`flat_row` the row of ``patients.csv``. The one-patient command,
+the cohort on the engine (:mod:`studies.patient_cohort`) and the percentile and sweep studies
+all make their rows here, so a number means the same in every output.
+"""
+from __future__ import annotations
+
+import csv
+import dataclasses
+import io
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from formulation.design import Design, LinkLengths
+from formulation.grashof import require_crank_rocker
+from formulation.patient import LoadModel, Patient, PatientCheck, check_device, design_for, target_swing_deg
+
+from .atomic import write_text
+
+PAPER_LENGTHS_MM = tuple(LinkLengths.paper().as_mm())
+CHECK_POINTS = 3600  # crank angles of the check (0.1 deg)
+REDESIGN_STARTS = 4
+
+
+def redesign(patient: Patient, solver, model: LoadModel, safety_fraction: float = 0.9,
+             base: Design | None = None, mounting: str = "window_centre", warm=None) -> dict:
+    """The device designed for ``patient`` (module docstring) as a JSON-ready dict."""
+    from solvers.multistart import best_of_starts
+
+    design = design_for(patient, base, model)
+    config = dataclasses.replace(solver.config, target_range_deg=target_swing_deg(patient, safety_fraction),
+                                 rocker_min_mm=min(1000.0 * design.load.arm_m, solver.config.upper_mm))
+    res = solver.solve(PAPER_LENGTHS_MM, config=config, design=design)
+    if warm is not None:
+        # a neighbour's optimum (cohorts, sweeps) can lead to another, worse local optimum
+        # than the paper's design does: keep the better verified of the two
+        other = solver.solve(None, config=config, design=design, warm_start=warm)
+        if other.success and (not res.success or other.fun < res.fun):
+            res = other
+    if not res.success:
+        res = best_of_starts(solver, config, design, n_starts=REDESIGN_STARTS)
+    out = {"success": bool(res.success), "status": res.status, "message": res.message,
+           "target_range_deg": config.target_range_deg, "lengths_mm": [float(v) for v in res.x],
+           "rocker_range_deg": res.rocker_range_deg, "max_violation": res.max_violation,
+           "max_input_torque_nm": None, "hand_torque_nm": None, "verdict": None}
+    try:
+        lengths = require_crank_rocker(LinkLengths.from_mm(*res.x))
+    except ValueError:
+        return out | {"_result": res}
+    chk = check_device(patient, dataclasses.replace(base or Design(), lengths=lengths), model, mounting, CHECK_POINTS)
+    out.update(max_input_torque_nm=chk.max_input_torque_nm, hand_torque_nm=chk.hand_torque_nm,
+               torque_margin=chk.torque_margin, min_factor_of_safety=chk.min_factor_of_safety,
+               verdict=chk.verdict)
+    return out | {"_result": res}
+
+
+def check_summary(check: PatientCheck) -> dict:
+    """The one-patient JSON object (without ``redesign``)."""
+    p, rc = check.patient, check.range
+    return {
+        "patient": dataclasses.asdict(p),
+        "lengths_mm": check.design.lengths.as_mm(),
+        "load_n": check.design.load.force_n,
+        "load_arm_mm": 1000.0 * check.design.load.arm_m,
+        "max_input_torque_nm": check.max_input_torque_nm,
+        "hand_torque_nm": check.hand_torque_nm,
+        "available_arm_torque_nm": check.available_arm_torque_nm,
+        "torque_margin": check.torque_margin,
+        "max_stress_mpa": {k: v / 1e6 for k, v in check.max_stress_pa.items()},
+        "factor_of_safety": check.factor_of_safety,
+        "min_factor_of_safety": check.min_factor_of_safety,
+        "required_factor_of_safety": check.design.safety_factor,
+        "weakest_link": check.weakest_link,
+        "device_swing_deg": rc.swing_deg,
+        "patient_rom_deg": p.rom_deg,
+        "mid_swing_ankle_deg": rc.centre_deg,
+        "plantar_reach_deg": rc.plantar_reach_deg,
+        "dorsi_reach_deg": rc.dorsi_reach_deg,
+        "plantar_margin_deg": rc.plantar_margin_deg,
+        "dorsi_margin_deg": rc.dorsi_margin_deg,
+        "range_exceeded": rc.exceeded,
+        "load_on_rocker": check.load_on_rocker,
+        "verdict": check.verdict,
+    }
+
+
+
+def _jsonable(obj):
+    if isinstance(obj, dict):
+        return {k: _jsonable(v) for k, v in obj.items() if not k.startswith("_")}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, (float, np.floating)):
+        return float(obj) if math.isfinite(obj) else None
+    return obj
+
+
+
+CSV_COLUMNS = ("id", "sex", "height_m", "mass_kg", "plantar_deg", "dorsi_deg", "strength_fraction", "load_n",
+               "load_arm_mm", "max_input_torque_nm", "hand_torque_nm", "available_arm_torque_nm", "torque_margin",
+               "min_factor_of_safety", "weakest_link", "device_swing_deg", "patient_rom_deg", "plantar_margin_deg",
+               "dorsi_margin_deg", "range_exceeded", "verdict_torque", "verdict_stress", "verdict_range",
+               "verdict_fit", "verdict_overall")
+REDESIGN_COLUMNS = ("redesign_success", "redesign_r1_mm", "redesign_r2_mm", "redesign_r3_mm", "redesign_r4_mm",
+                    "redesign_rocker_range_deg", "redesign_max_input_torque_nm", "redesign_hand_torque_nm",
+                    "redesign_verdict")
+
+
+def flat_row(s: dict) -> dict:
+    p = s["patient"]
+    row = {"id": s["id"], "sex": p["sex"], "height_m": p["height_m"], "mass_kg": p["mass_kg"],
+           "plantar_deg": p["plantarflexion_deg"], "dorsi_deg": p["dorsiflexion_deg"],
+           "strength_fraction": p["strength_fraction"],
+           **{k: s[k] for k in CSV_COLUMNS if k in s}, "range_exceeded": s["range_exceeded"] or "",
+           **{f"verdict_{k}": v for k, v in s["verdict"].items()}}
+    rd = s.get("redesign")
+    if rd:
+        row.update({"redesign_success": rd["success"], "redesign_rocker_range_deg": rd["rocker_range_deg"],
+                    "redesign_max_input_torque_nm": rd["max_input_torque_nm"],
+                    "redesign_hand_torque_nm": rd["hand_torque_nm"],
+                    "redesign_verdict": (rd["verdict"] or {}).get("overall", "")})
+        row.update({f"redesign_r{i + 1}_mm": v for i, v in enumerate(rd["lengths_mm"])})
+    return row
+
+
+def write_rows_csv(path: Path, rows: list[dict], columns) -> Path:
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=list(columns), extrasaction="ignore", lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: ("" if v is None else v) for k, v in r.items()})
+    return write_text(path, buf.getvalue())
+
+
+TEX_COLUMNS = [("id", "Patient"), ("height_m", "Height (m)"), ("mass_kg", "Mass (kg)"), ("load_n", "F_E (N)"),
+               ("load_arm_mm", "r_E (mm)"), ("hand_torque_nm", "Hand torque (N m)"),
+               ("available_arm_torque_nm", "Available (N m)"), ("torque_margin", "Torque margin"),
+               ("min_factor_of_safety", "Min. FoS"), ("patient_rom_deg", "ROM (°)"),
+               ("verdict_overall", "Verdict")]
+TEX_FORMATS = {"height_m": ".3f", "mass_kg": ".1f", "load_n": ".1f", "load_arm_mm": ".1f", "hand_torque_nm": ".3f",
+               "available_arm_torque_nm": ".1f", "torque_margin": ".1f", "min_factor_of_safety": ".1f",
+               "patient_rom_deg": ".0f", "redesign_hand_torque_nm": ".3f", "redesign_rocker_range_deg": ".2f"}
+
+
+def write_table_tex(path: Path, flat: list[dict], caption: str, label: str, redesigned: bool) -> Path:
+    from .latex import write_table
+
+    columns = list(TEX_COLUMNS)
+    if redesigned:
+        columns += [("redesign_rocker_range_deg", "Redesign swing (°)"),
+                    ("redesign_hand_torque_nm", "Redesign hand torque (N m)")]
+    keys = {k for k, _ in columns}
+    return write_table(flat, columns, path, caption, label, {k: v for k, v in TEX_FORMATS.items() if k in keys})
+
+
+def write_cohort(out: Path, name: str, rows: list[dict], caption: str, redesigned: bool) -> list[Path]:
+    flat = [flat_row(r) for r in rows]
+    cols = CSV_COLUMNS + (REDESIGN_COLUMNS if redesigned else ())
+    return [write_rows_csv(out / f"{name}.csv", flat, cols),
+            write_table_tex(out / f"{name}.tex", flat, caption, f"tab:{name}", redesigned),
+            write_text(out / f"{name}.json", json.dumps(_jsonable(rows), indent=1) + "\n")]
+
+
+COHORT_CAPTION = ("The device {device} checked for each patient: leg load F_E at r_E from O4, the peak hand "
+                  "torque through the 11:33 chain against the available arm torque (margin = available / "
+                  "needed), the smallest factor of safety of the links (required {fos:g}), the patient's ankle "
+                  "range of motion and the overall verdict (torque, stress and range of motion).")
+
+
+def device_text(design: Design) -> str:
+    return " / ".join(f"{v:g}" for v in design.lengths.as_mm()) + " mm"
+
+
+# --- the population sweep ----------------------------------------------------------------------
