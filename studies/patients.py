@@ -10,7 +10,8 @@ Modes (exactly one):
   the device designed for them;
 * ``--cohort FILE --out DIR``: one row per patient of a CSV file (columns id, sex, height_m,
   mass_kg and optionally plantar_deg, dorsi_deg, strength_fraction) -> ``patients.csv``,
-  ``patients.tex`` (LaTeX table) and ``patients.json``;
+  ``patients.tex`` (LaTeX table) and ``patients.json``, run on the study engine in blocks of
+  patients (:mod:`studies.patient_cohort`: records, resume, ``--jobs``, ``--scheduler``);
 * ``--percentiles --out DIR``: the same for the NHANES 2021-2023 5th/50th/95th percentile
   women and men (formulation/data/percentiles.csv; the same percentile of height and mass);
 * with ``--cohort`` or ``--percentiles``, ``--settings-deg D1 D2 ...`` (1..6 swings in (0, 180)
@@ -24,8 +25,9 @@ Modes (exactly one):
 **Redesign.** The NLP of :mod:`formulation.problem` with objective ``torque`` (the peak
 crank torque, so the hand torque, the chain being fixed), the patient's load (F_E, r_E) and
 the target swing = total range x ``--safety-fraction`` (default 0.9), both NLP parameters:
-one :class:`solvers.ipopt.IpoptDesignSolver` is built per run and re-solved per patient
-(warm-started from the previous patient in a cohort). It starts from the paper's design and,
+one solver (``--solver``: :class:`solvers.sqp.SqpDesignSolver`, the fast path with IPOPT
+behind it, or :class:`solvers.ipopt.IpoptDesignSolver`) is built per process and re-solved
+per patient (warm-started from the previous patient of the same block in a cohort). It starts from the paper's design and,
 if that start does not end verified, from generated starts. Every returned design is
 verified on the 0.01 deg grid (``success``); with ``window_centre`` mounting a swing of 0.9 of
 the range leaves 5 % of it on each side. The rocker is kept at least as long as the load arm
@@ -34,7 +36,8 @@ r_E (``ProblemConfig.rocker_min_mm``, a bound): the foot's centre of mass stays 
 Valid input: heights in [0.5, 2.6] m, masses in [10, 400] kg, ankle limits and their sum in
 (0, 180) deg, strength fraction and safety fraction in (0, 1], arm torque in (0, 1000] N m,
 strap preload in [0, 2000] N, ``--points`` (the NLP grid) in 8..3600, ``--grid`` (per axis
-of the sweep) in 2..60, a cohort of at most 10 000 rows.
+of the sweep) in 2..60, a cohort of at most 1 000 000 rows (held in memory, about 0.45 kB a
+patient; the records and the outputs are streamed: :mod:`studies.patient_cohort`).
 """
 from __future__ import annotations
 
@@ -65,7 +68,9 @@ from .cohort_device import TABLE_FORMATS as COHORT_TABLE_FORMATS
 from .cohort_device import COHORT_OBJECTIVES, design_cohort_device, setting_rows, write_cohort_device
 from .validate import UsageError, check_count, check_range, finite_float, naming, prepare_out_dir
 
-MAX_COHORT_ROWS = 10_000
+# The patients are held in memory (about 0.45 kB each: 44 MB for 100 000, BENCHMARKS.md); the
+# records and the outputs are streamed
+MAX_COHORT_ROWS = 1_000_000
 MAX_GRID = 60
 MAX_SETTINGS = 6  # crank holes of the cohort device (solvers.cohort.MAX_SETTINGS)
 DEFAULT_HEIGHTS_M = (1.45, 2.00)

@@ -1,0 +1,128 @@
+"""Patients per second of `ankle-design patients --cohort`, check only and redesigned, in this
+process, on 2 local processes and on a 2-worker LocalCluster; and the memory of a whole
+command as the cohort grows.
+
+    python benchmarks/bench_patients.py [--check 2000] [--redesign 200] [--memory 2000 20000]
+
+Rewrites only the section "## Patients" of BENCHMARKS.md. Each executor row is one
+:func:`studies.patient_cohort.run` into an empty directory (blocks of 50 patients, records
+written, no resume), timed as a whole: plan, the executor's start-up (spawned processes import
+CasADi and build their solver; a LocalCluster is started before the timer), every patient and
+every record. The memory rows run the command itself (`ankle-design patients --cohort FILE
+--jobs 1`, check only) in a fresh process per cohort size and report its peak resident set.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import random
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from bench_engine import executors
+from bench_nlp import _machine_line, machine_info, write_sections
+
+from formulation.patient import Patient
+from studies import patient_cohort
+from studies.patient_cohort import BLOCK_SIZE, CohortStudyConfig
+
+HEADING = "## Patients"
+HEADER = "id,sex,height_m,mass_kg,plantar_deg,dorsi_deg,strength_fraction"
+
+
+def cohort(n: int, seed: int = 0) -> tuple:
+    """``n`` patients drawn uniformly over the validated ranges a clinic sees (seeded)."""
+    r = random.Random(seed)
+    return tuple((f"p{i:07d}", Patient(height_m=round(r.uniform(1.45, 2.0), 3), mass_kg=round(r.uniform(40, 150), 1),
+                                       sex=r.choice(("female", "male")),
+                                       plantarflexion_deg=round(r.uniform(20, 55), 1),
+                                       dorsiflexion_deg=round(r.uniform(10, 35), 1),
+                                       strength_fraction=round(r.uniform(0.3, 1.0), 2)))
+                 for i in range(n))
+
+
+def timed(patients, redesign: bool, executor) -> dict:
+    config = CohortStudyConfig(patients=patients, redesign=redesign, jobs=executor.jobs, scheduler=executor.scheduler)
+    with tempfile.TemporaryDirectory() as out:
+        t0 = time.perf_counter()
+        run = patient_cohort.run(config, out)
+        wall = time.perf_counter() - t0
+        failed = sum(1 for r in run.rows() if redesign and not r["redesign"]["success"])
+    return {"patients": len(patients), "wall_s": wall, "errors": len(run.errors), "failed_redesign": failed}
+
+
+def peak_rss_mb(n: int) -> tuple[float, float]:
+    """(peak resident set in MB, wall s) of the check-only command on ``n`` patients."""
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "c.csv"
+        lines = [HEADER] + [f"{pid},{p.sex},{p.height_m},{p.mass_kg},{p.plantarflexion_deg},{p.dorsiflexion_deg},"
+                            f"{p.strength_fraction}" for pid, p in cohort(n, seed=1)]
+        path.write_text("\n".join(lines) + "\n")
+        t0 = time.perf_counter()
+        proc = subprocess.Popen([sys.executable, "-m", "studies.cli", "patients", "--cohort", str(path), "--out",
+                                 str(Path(tmp) / "out"), "--jobs", "1", "--no-progress"],
+                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        _, status, usage = os.wait4(proc.pid, 0)
+        if status != 0:
+            raise RuntimeError(f"the command failed on {n} patients (status {status})")
+        return usage.ru_maxrss / 1024.0, time.perf_counter() - t0
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--check", type=int, default=2000, help="patients of the check-only rows")
+    parser.add_argument("--redesign", type=int, default=200, help="patients of the redesign rows")
+    parser.add_argument("--memory", type=int, nargs="*", default=[2000, 20000], help="cohort sizes of the memory rows")
+    parser.add_argument("--no-cluster", action="store_true")
+    parser.add_argument("--output", default="BENCHMARKS.md")
+    args = parser.parse_args(argv)
+    rows = []
+    for label, executor, _ in executors(not args.no_cluster):
+        for redesign, n in ((False, args.check), (True, args.redesign)):
+            rows.append({"executor": label, "what": "redesign (sqp)" if redesign else "check only",
+                         **timed(cohort(n), redesign, executor)})
+            print(rows[-1], file=sys.stderr)
+    memory = []
+    for n in args.memory:
+        rss, wall = peak_rss_mb(n)
+        memory.append({"patients": n, "rss_mb": rss, "wall_s": wall})
+        print(memory[-1], file=sys.stderr)
+    serial = {r["what"]: r["wall_s"] / r["patients"] for r in rows if r["executor"] == "serial"}
+    command = " ".join(["python benchmarks/bench_patients.py", *(argv if argv is not None else sys.argv[1:])])
+    out = [HEADING, "", f"`{command}`", "",
+           f"Each row: one `studies.patient_cohort.run` of a seeded cohort (heights 1.45-2.00 m, masses 40-150 kg, "
+           f"ankle windows 30-90 deg, strength 0.3-1) into an empty directory, in blocks of {BLOCK_SIZE} patients; "
+           "wall time of the whole call, the start-up of spawned processes and every record included (the "
+           "LocalCluster is started before the timer). The check is `formulation.patient.check_device` on 3600 "
+           "crank angles; the redesign adds the torque-optimal device for the patient's own swing by `sqp` (IPOPT "
+           "behind it), 360 crank angles, verified on the 0.01 deg grid. *Speed-up*: the serial time per patient "
+           "over this row's, in the same run.", "",
+           _machine_line(machine_info()), "",
+           "| executor | what | patients | wall (s) | patients per s | per patient (ms) | speed-up | not verified |",
+           "|---|---|---:|---:|---:|---:|---:|---:|"]
+    for r in rows:
+        per = r["wall_s"] / r["patients"]
+        out.append(f"| {r['executor']} | {r['what']} | {r['patients']} | {r['wall_s']:.1f} | "
+                   f"{r['patients'] / r['wall_s']:.1f} | {1000 * per:.1f} | {serial[r['what']] / per:.2f}x | "
+                   f"{r['failed_redesign'] + r['errors'] if r['what'].startswith('redesign') else '–'} |")
+    if memory:
+        out += ["", "Memory of the whole command (`ankle-design patients --cohort FILE --jobs 1`, check only, "
+                "a fresh process each), peak resident set:", "",
+                "| patients | peak RSS (MB) | wall (s) |", "|---:|---:|---:|"]
+        out += [f"| {m['patients']} | {m['rss_mb']:.0f} | {m['wall_s']:.1f} |" for m in memory]
+        if len(memory) >= 2:
+            a, b = memory[0], memory[-1]
+            per_kb = 1024.0 * (b["rss_mb"] - a["rss_mb"]) / (b["patients"] - a["patients"])
+            out += ["", f"Growth: {per_kb:.2f} kB per patient between {a['patients']} and {b['patients']} "
+                    "(the patients held in memory; the records and the outputs are streamed)."]
+    text = "\n".join(out) + "\n"
+    write_sections(args.output, {HEADING: text})
+    print(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
