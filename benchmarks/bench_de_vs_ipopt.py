@@ -47,7 +47,7 @@ from studies.atomic import write_text
 from studies.report import jsonable
 
 HEADING = "## DE versus IPOPT"
-GOAL_RATIO = 20.0  # issue [de]: the NLP at least 20x faster than the DE baseline
+GOAL_RATIO = 20.0  # the goal: the NLP at least 20x faster than the DE baseline
 EQUAL_RTOL = 1e-6  # objectives this close (relative) count as equal
 
 
@@ -160,7 +160,7 @@ def markdown(results: list[dict], machine: dict, command: str) -> str:
         per_seed = [v["ratio"][name]["per_seed"] for v in cheapest]
         met = [r["objective"] for r, v in zip(results, cheapest)
                if v["ratio"][name]["per_start"] >= GOAL_RATIO and v["ipopt_equal_or_better"]]
-        out.append(f"Goal of issue [de], the NLP at least {GOAL_RATIO:g}x faster than DE with an equal or better "
+        out.append(f"Goal: the NLP at least {GOAL_RATIO:g}x faster than DE with an equal or better "
                    f"objective, for `{name}` against the cheapest DE: one start {min(per_start):.0f}–"
                    f"{max(per_start):.0f}x faster over the objectives (met for: {', '.join(met) or 'none'}); "
                    f"{starts} starts per seed {min(per_seed):.1f}–{max(per_seed):.1f}x.")

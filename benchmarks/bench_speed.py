@@ -137,7 +137,7 @@ def paths_section(objectives, points, n_starts, de_seeds, machine, command) -> t
               "| objective | verify() ms | active_names ms |", "|---|---|---|"]
     for objective, s in summary.items():
         lines.append(f"| {objective} | {s['verify_ms']:.2f} | {s['active_names_ms']:.2f} |")
-    lines += ["", "Goals (issue 13), as ratios in this run: DE / full grid >= 100x, DE / exchange >= 500x.", ""]
+    lines += ["", "Goals, as ratios in this run: DE / full grid >= 100x, DE / exchange >= 500x.", ""]
     for objective, s in summary.items():
         by = {r["path"]: r for r in s["rows"]}
         full = max(s["de"]["solve_ms"] / by[p]["solve_ms"] for p in FULL_GRID)
@@ -224,7 +224,7 @@ def startup_section(machine, command, repeat: int = 10) -> str:
         f"{statistics.median(cold):.3f} |",
         f"| the imports of that path alone | {statistics.median(imports):.3f} |",
         f"| `python -c pass` | {statistics.median(bare):.3f} |",
-        "", "Goal (issue 13): the whole process <= 0.8 s.", ""])
+        "", "Goal: the whole process <= 0.8 s.", ""])
 
 
 def main(argv=None) -> int:

@@ -1,4 +1,4 @@
-"""One device for a cohort (issue 10 item 4): `ankle-design patients --cohort FILE --settings-deg ...`.
+"""One device for a cohort: `ankle-design patients --cohort FILE --settings-deg ...`.
 
 The cohort device (:mod:`solvers.cohort`) has common ground, coupler and rocker and one crank
 hole per swing setting. Every setting is designed against the cohort's worst case: the load
@@ -10,7 +10,7 @@ as the cohort's longest load arm r_E, so every foot sits on the rail.
 A setting *suits* a patient when :func:`formulation.patient.check_device` passes both the
 range (its swing inside the patient's window, ``--mounting``) and the torque criterion (the
 hand torque at that patient's own load within their capacity), the rules of the per-patient
-table of :mod:`studies.patients`.
+table of :mod:`studies.patient_rows`.
 """
 from __future__ import annotations
 
@@ -24,6 +24,8 @@ from formulation.patient import LoadModel, Patient, check_device, patient_load
 from formulation.problem import ProblemConfig
 
 from .atomic import write_text
+from .latex import write_table
+from .patient_rows import _jsonable, write_rows_csv
 
 COHORT_STARTS = 4
 CHECK_POINTS = 3600
@@ -104,9 +106,6 @@ def setting_rows(device: dict) -> list[dict]:
 
 
 def write_cohort_device(out: Path, device: dict, name: str = "cohort_device") -> list[Path]:
-    from .latex import write_table
-    from .patients import _jsonable, write_rows_csv
-
     rows = setting_rows(device)
     c, wc = device["common_mm"], device["worst_case"]
     caption = (f"One device for the cohort: ground {c['ground']:.2f}, coupler {c['coupler']:.2f}, rocker "

@@ -535,7 +535,7 @@ SECTIONS: list[Section] = [
             "studies.robustness:reproduce_section"),
     Section("tolerance", "Tolerances: sensitivities, Monte Carlo and the prototype's 84 deg",
             "studies.tolerance:reproduce_section"),
-    Section("patients", "Patients: who can use the device (issue 10)", "studies.patients:reproduce_section"),
+    Section("patients", "Patients: who can use the device", "studies.patients:reproduce_section"),
 ]
 
 

@@ -433,7 +433,7 @@ def test_a_failed_out_creation_leaves_nothing(tmp_path, monkeypatch):
 
 # --- a few through the real console script: a hang guard -----------------------------------------
 
-SUBPROCESS_CASES = [  # the inputs a user found by hand (issue 8)
+SUBPROCESS_CASES = [  # the inputs a user found by hand
     (["reproduce", "--out", "/proc/forbidden"], "--out = '/proc/forbidden'"),
     (["optimize", "--starts", "100000000"], "--starts = 100000000"),
     (["analyze", "--points", "100000000"], "--points = 100000000"),

@@ -1,5 +1,5 @@
 """Slow: IPOPT converges, verified on the fine grid, from essentially every generated
-crank-rocker start (issue 3, item 5). 200 starts per objective at N = 360; run with
+crank-rocker start. 200 starts per objective at N = 360; run with
 ``python -m pytest -m slow tests/test_nlp_slow.py`` (benchmarks/bench_nlp.py reports the
 same numbers in BENCHMARKS.md)."""
 import collections

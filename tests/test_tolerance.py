@@ -1,4 +1,4 @@
-"""Sensitivities, tolerance Monte Carlo and as-built identification (issue 11).
+"""Sensitivities, tolerance Monte Carlo and as-built identification.
 
 Sources of truth: central finite differences of the numpy model (the closed forms of
 formulation.kinematics, and for the peak torque a scipy maximisation of the numpy

@@ -1,4 +1,4 @@
-"""What users trust, checked against values the code does not produce itself (issue 8, part 5).
+"""What users trust, checked against values the code does not produce itself .
 
 * ``success`` of every solver (ipopt, ipopt-exchange, de) needs the fine-grid check: at a
   coarse grid each solver's own criterion is met, the design violates between grid points,
