@@ -61,8 +61,8 @@ from formulation.problem import MAX_POINTS, ProblemConfig
 
 from . import engine, patient_cohort
 from .patient_cohort import BLOCK_SIZE, CohortStudyConfig
-from .patient_rows import (CHECK_POINTS, COHORT_CAPTION, CSV_COLUMNS, PAPER_LENGTHS_MM, TEX_COLUMNS,  # noqa: F401
-                           TEX_FORMATS, device_text, _jsonable, check_summary, flat_row, redesign, write_rows_csv)
+from .patient_rows import (CHECK_POINTS, COHORT_CAPTION, PAPER_LENGTHS_MM, TEX_COLUMNS, TEX_FORMATS, _jsonable,
+                           check_summary, device_text, flat_row, redesign, write_rows_csv)
 from .cohort_device import TABLE_COLUMNS as COHORT_TABLE_COLUMNS
 from .cohort_device import TABLE_FORMATS as COHORT_TABLE_FORMATS
 from .cohort_device import COHORT_OBJECTIVES, design_cohort_device, setting_rows, write_cohort_device

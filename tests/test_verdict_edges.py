@@ -34,6 +34,7 @@ import independent as ind
 from formulation.design import Design, LinkLengths, Material
 from formulation.patient import LoadModel, Patient, check_device
 from formulation.problem import ProblemConfig
+from studies import patient_rows as rows_of
 from studies import patients as pat
 from studies.cli import main
 from studies.cohort_device import suits, worst_case
@@ -317,11 +318,11 @@ def test_overall_fails_iff_one_criterion_fails(name):
 
 @pytest.mark.parametrize("name", SCENARIOS)
 def test_summary_and_csv_row_carry_the_verdicts(name, tmp_path):
-    s = {"id": name, **pat.check_summary(_check(name))}
+    s = {"id": name, **rows_of.check_summary(_check(name))}
     assert s["verdict"] == _expected(name)
-    row = pat.flat_row(s)
+    row = rows_of.flat_row(s)
     assert {k: row[f"verdict_{k}"] for k in _expected(name)} == _expected(name)
-    path = pat.write_rows_csv(tmp_path / "p.csv", [row], pat.CSV_COLUMNS)
+    path = rows_of.write_rows_csv(tmp_path / "p.csv", [row], rows_of.CSV_COLUMNS)
     back = next(csv.DictReader(path.open()))
     assert {k: back[f"verdict_{k}"] for k in _expected(name)} == _expected(name)
     assert (back["range_exceeded"] != "") is (_expected(name)["range"] == "fail")
@@ -441,6 +442,6 @@ class _FixedSolver:
 @pytest.mark.parametrize("name", ["none", "range-neutral", "fit"])
 def test_redesign_verdict_is_the_returned_designs_check(name):
     p, d, mounting = _scenario(name)
-    rd = pat.redesign(p, _FixedSolver([1000 * v for v in PAPER_M]), LoadModel(), base=d, mounting=mounting)
+    rd = rows_of.redesign(p, _FixedSolver([1000 * v for v in PAPER_M]), LoadModel(), base=d, mounting=mounting)
     assert rd["verdict"] == _expected(name)
     assert rd["hand_torque_nm"] == pytest.approx(by_hand(p)["hand"], rel=1e-8)
