@@ -270,11 +270,12 @@ def compare(config: CompareConfig, out_dir) -> StudyResult:
     >>> sorted(s.to_frame()["solver"])
     ['de', 'ipopt']
     """
-    from studies import compare as study
+    from studies.compare import run_study
+    from studies.compare.outputs import write_outputs
 
     out = _out(out_dir)
-    outcome = study.run_study(config, out)
-    summary = study.write_outputs(outcome.records, config, out)
+    outcome = run_study(config, out)
+    summary = write_outputs(outcome.records, config, out)
     return StudyResult("compare", summary, out, out / "cases.csv")
 
 

@@ -26,7 +26,7 @@ SUBCOMMANDS = {
     "analyze": ("studies.analyze", "evaluate one design over the crank cycle"),
     "optimize": ("studies.optimize", "find an optimal design with IPOPT or differential evolution"),
     "reproduce": ("studies.reproduce", "recompute the paper's results and write tables, figures and a report"),
-    "compare": ("studies.compare", "IPOPT against differential evolution over K seeds: records, CSV, LaTeX table, figures"),
+    "compare": ("studies.compare.cli", "IPOPT against differential evolution over K seeds: records, CSV, LaTeX table, figures"),
     "robustness": ("studies.robustness", "how reliably each solver reaches a verified optimum from K starts, per "
                    "problem variant; locally or on a Dask cluster"),
     "tolerance": ("studies.tolerance", "sensitivities, tolerance budget, tolerance Monte Carlo and the as-built "

@@ -513,9 +513,9 @@ def test_unexpected_exception_in_a_compare_case_is_in_its_record(tmp_path, monke
 
 def test_unexpected_exception_escaping_a_study_is_one_line(tmp_path, monkeypatch, capsys):
     """Past the per-case records (here: writing the outputs) the CLI's catch-all reports it."""
-    import studies.compare
+    import studies.compare.cli
 
-    monkeypatch.setattr(studies.compare, "run_study", _boom)
+    monkeypatch.setattr(studies.compare.cli, "run_study", _boom)
     monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
     code = main(["compare", "--seeds", "1", "--out", str(tmp_path / "out"), "--no-progress"])
     out, err = capsys.readouterr()

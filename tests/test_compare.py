@@ -12,6 +12,8 @@ import pytest
 
 from studies import cli, compare, engine, reproduce
 from studies.compare import CompareConfig, Case
+from studies.compare.outputs import CSV_COLUMNS, write_outputs
+from studies.compare.summary import AGREE_RTOL, aggregate
 
 TINY = CompareConfig(seeds=(0,), objectives=("compact", "paper"), points=36, ipopt_starts=1, de_maxiter=400,
                      de_tol=1e-5, de_popsize=8, jobs=1)
@@ -43,7 +45,7 @@ def test_config_is_validated():
 def tiny_study(tmp_path_factory):
     out = tmp_path_factory.mktemp("compare")
     first = compare.run_study(TINY, out)
-    summary = compare.write_outputs(first.records, TINY, out, dpi=40)
+    summary = write_outputs(first.records, TINY, out, dpi=40)
     return out, first, summary
 
 
@@ -65,7 +67,7 @@ def test_every_case_has_a_record(tiny_study):
 def test_outputs_are_written(tiny_study):
     out, first, summary = tiny_study
     rows = list(csv.DictReader((out / "cases.csv").open()))
-    assert len(rows) == len(first.records) and set(rows[0]) == set(compare.CSV_COLUMNS)
+    assert len(rows) == len(first.records) and set(rows[0]) == set(CSV_COLUMNS)
     tex = (out / "nlp_vs_de.tex").read_text()
     assert "\\begin{table}" in tex and "tab:nlp_vs_de" in tex and "ground link fixed at 280 mm" in tex
     paper_tex = (out / "paper_de.tex").read_text()
@@ -83,7 +85,7 @@ def test_solvers_agree_on_compact_and_paper_readings_fail_honestly(tiny_study):
     rows = {(r["objective"], r["solver"]): r for r in summary["rows"]}
     ip, de_row = rows[("compact", "ipopt")], rows[("compact", "de")]
     assert ip["verified"] == 1 and de_row["verified"] == 1
-    assert de_row["best"] == pytest.approx(ip["best"], rel=compare.AGREE_RTOL)
+    assert de_row["best"] == pytest.approx(ip["best"], rel=AGREE_RTOL)
     assert de_row["median_distance_mm"] < 1.0
     assert rows[("paper", "de-paper-printed")]["verified"] == 0  # a singular linkage, verified infeasible
     assert any("de-paper-printed recovers the paper's 280/104/235/164 mm in 0 of 1" in f
@@ -127,22 +129,22 @@ def test_findings_are_a_pure_function_of_the_records():
     # DE better beyond what the band buys: a better basin, reported as a finding
     better = base + [_record("compact", "de", s, 770.0, [280.0, 100.0, 230.0, 160.0], wall=4.0) for s in (0, 1)] \
         + [_record("compact", "ipopt-band", 0, 772.8643, x)]
-    s1 = compare.aggregate(better, config)
-    assert s1 == compare.aggregate(better, config)
+    s1 = aggregate(better, config)
+    assert s1 == aggregate(better, config)
     text = " ".join(s1["findings"])
     assert "FINDING compact: DE finds a better point than IPOPT" in text and "better basin" in text
     assert s1["headline"]["compact"]["wall_time_ratio_de_over_ipopt"] == pytest.approx(20.0)
     # a gain within the band's reach is said to be the band's
     banded = base + [_record("compact", "de", 0, 772.80, x), _record("compact", "ipopt-band", 0, 772.79, x)]
-    assert "what the band buys" in " ".join(compare.aggregate(banded, config)["findings"])
+    assert "what the band buys" in " ".join(aggregate(banded, config)["findings"])
     # equal, and IPOPT better, and a DE failure counted
     equal = base + [_record("compact", "de", 0, 772.8645, x), _record("compact", "de", 1, 800.0, x, success=False,
                                                                       violation=0.3)]
-    t = " ".join(compare.aggregate(equal, config)["findings"])
+    t = " ".join(aggregate(equal, config)["findings"])
     assert "reach the same objective" in t and "1 of 2 designs that are not verified" in t
     worse = base + [_record("compact", "de", 0, 780.0, x)]
-    assert "IPOPT is better than DE" in " ".join(compare.aggregate(worse, config)["findings"])
-    rows = {r["solver"]: r for r in compare.aggregate(equal, config)["rows"]}
+    assert "IPOPT is better than DE" in " ".join(aggregate(worse, config)["findings"])
+    rows = {r["solver"]: r for r in aggregate(equal, config)["rows"]}
     assert rows["de"]["verified"] == 1 and rows["de"]["max_violation"] == pytest.approx(0.3)
     assert rows["de"]["best"] == rows["de"]["median"] == pytest.approx(772.8645)
     assert math.isfinite(rows["ipopt"]["median_wall_time_s"])

@@ -2,7 +2,8 @@
 import pytest
 
 from studies.cli import build_parser, main
-from studies.compare import CompareConfig, config_from_args
+from studies.compare import CompareConfig
+from studies.compare.cli import config_from_args
 
 
 def _settings(argv):

@@ -1,0 +1,6 @@
+"""``python -m studies.compare``: the same as ``ankle-design compare``."""
+import sys
+
+from .cli import main
+
+sys.exit(main())
