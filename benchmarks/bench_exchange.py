@@ -25,7 +25,7 @@ HEADING = "## Constraint exchange against the full-grid NLP"
 
 def case(objective: str, points: int, starts: int, seed: int) -> dict:
     config = ProblemConfig(objective=objective, points=points)
-    full, exchange = IpoptDesignSolver(config), ExchangeDesignSolver(config)
+    full, exchange = IpoptDesignSolver(config), ExchangeDesignSolver(config, full_solver=IpoptDesignSolver)
     a, b = [], []
     for x0 in crank_rocker_starts(starts, config, seed=seed):
         a.append(full.solve(x0))

@@ -55,8 +55,8 @@ PATHS = {
     "sqp, cold": lambda c: SqpDesignSolver(c, presolve=False),
     "sqp": lambda c: SqpDesignSolver(c),
     "sqp, interpreted": lambda c: SqpDesignSolver(c, compile=False),
-    "ipopt-exchange": lambda c: ExchangeDesignSolver(c, inner="ipopt"),
-    "sqp-exchange": lambda c: ExchangeDesignSolver(c, inner="sqp"),
+    "ipopt-exchange": lambda c: ExchangeDesignSolver(c, inner="ipopt", full_solver=IpoptDesignSolver),
+    "sqp-exchange": lambda c: ExchangeDesignSolver(c, inner="sqp", full_solver=IpoptDesignSolver),
 }
 FULL_GRID = ("ipopt, structured+compiled", "sqp")
 EXCHANGE = ("ipopt-exchange", "sqp-exchange")

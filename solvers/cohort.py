@@ -49,7 +49,9 @@ from formulation.problem import (EPIGRAPH_OBJECTIVES, LENGTH_SCALE_M, PARAMETERS
                                  design_rows, model_at, parameter_vector, smooth_objective, to_reporting_unit,
                                  violation)
 from .compiled import Evaluation
-from .ipopt import DEFAULT_IPOPT_OPTIONS, epigraph_start, per_angle_function, solver_stats, symbols
+from .ipopt import per_angle_function, symbols
+from .nlpsol import epigraph_start, solver_stats
+from .options import DEFAULT_IPOPT_OPTIONS
 from .oracle import mapped_hess_sum, mapped_over, over_angles, summed_over_angles
 from .result import _finite_or_none
 from .starts import PAPER_LENGTHS_MM, crank_rocker_starts

@@ -26,12 +26,11 @@ from formulation.design import Design
 from formulation.problem import (EPIGRAPH_OBJECTIVES, LENGTH_SCALE_M, ROW_BOUNDS, ProblemConfig,
                                  design_rows, parameter_vector)
 from .compiled import prepared_pieces
-from .ipopt import (ACTIVE_TOLERANCE, DEFAULT_IPOPT_OPTIONS, WARM_START_OPTIONS, IpoptDesignSolver,
-                    bounds_and_start, check_start, unverified_summary)
+from .nlpsol import bounds_and_start, check_start, new_sqp, run_nlpsol, unverified_summary
+from .options import ACTIVE_TOLERANCE, DEFAULT_IPOPT_OPTIONS, SQP_OPTIONS, WARM_START_OPTIONS
 from .oracle import SLOTS, GridOracle, GridRows, start_sample
 from .quiet import c_stdout_silenced
 from .result import DesignResult, active_names
-from .sqp import SQP_OPTIONS, new_sqp
 from .verify import verify
 
 EXCHANGE_TOLERANCE = 1e-9  # a full-grid row violated by more than this gets its angle a slot
@@ -51,10 +50,14 @@ class ExchangeDesignSolver:
 
     def __init__(self, config: ProblemConfig | None = None, slots: int = SLOTS,
                  max_rounds: int = 12, ipopt_options: dict | None = None, inner: str = "ipopt",
-                 compile: bool = True, prepared: tuple | None = None):
+                 compile: bool = True, prepared: tuple | None = None, full_solver=None):
         """``prepared``: the structure's (built, functions, evaluation) of
         :func:`solvers.compiled.prepared_pieces` when the caller has them already (the
-        full-grid solvers' presolve), so they are not generated and looked up twice."""
+        full-grid solvers' presolve), so they are not generated and looked up twice.
+        ``full_solver``: what solves the full-grid NLP when the slots run out, called as
+        ``full_solver(config, ipopt_options, compile=...)`` on first need
+        (:func:`solvers.registry.build_solver` passes :class:`solvers.ipopt.IpoptDesignSolver`);
+        None: a solve whose slots run out is reported as a failure."""
         self.config = config or ProblemConfig()
         self._prepared = prepared
         if isinstance(slots, bool) or not isinstance(slots, int) or slots < 4:
@@ -67,7 +70,7 @@ class ExchangeDesignSolver:
         t0 = time.perf_counter()
         self._build()
         self.build_time_s = time.perf_counter() - t0
-        self._full = None
+        self._full, self._full_solver = None, full_solver
         type(self).builds += 1
 
     @property
@@ -129,13 +132,13 @@ class ExchangeDesignSolver:
         wall = 0.0
         if self._sqp is not None:
             with c_stdout_silenced():
-                run = IpoptDesignSolver._run(self._sqp, {**args, **(lam or {})})
+                run = run_nlpsol(self._sqp, {**args, **(lam or {})})
             wall += run["wall"]
             x = np.array(run["sol"]["x"]).ravel() if run["sol"] is not None else None
             if run["stats"].get("success", False) and np.all(np.isfinite(x)):
                 return run["sol"], run["stats"], False, wall
         solver = self._cold if lam is None else self._warm
-        run = IpoptDesignSolver._run(solver, {**args, **(lam or {})})
+        run = run_nlpsol(solver, {**args, **(lam or {})})
         return run["sol"], run["stats"], self._sqp is not None, wall + run["wall"]
 
     def rounds(self, x, lbx, ubx, p, config: ProblemConfig, rows=None) -> dict:
@@ -270,9 +273,17 @@ class ExchangeDesignSolver:
                    "worst_group": check.worst_group})
 
     def _fallback(self, x0_mm, config, design, seed, t0, nit, nfev, rounds):
-        """Slots exhausted: the full NLP, built on first need, honest about it."""
+        """Slots exhausted: the full NLP, built on first need, honest about it (or, with no
+        full-grid solver given, a failure that says so)."""
+        if self._full_solver is None:
+            return DesignResult(solver=self.solver_name, objective=config.objective, x=tuple(map(float, x0_mm)),
+                                fun=math.nan, success=False, converged=False, status="slots_exhausted",
+                                message=f"exchange slots ran out after {rounds} rounds ({self.slots} slots) and "
+                                        "no full-grid solver was given to fall back to",
+                                nit=nit, nfev=nfev, wall_time_s=time.perf_counter() - t0,
+                                x0=tuple(map(float, x0_mm)), seed=seed, extra={"rounds": rounds})
         if self._full is None:
-            self._full = IpoptDesignSolver(self.config, self.options, compile=self.compile)
+            self._full = self._full_solver(self.config, self.options, compile=self.compile)
         res = self._full.solve(x0_mm, config=config, design=design, seed=seed)
         extra = {**res.extra, "rounds": rounds, "fell_back_to_full_nlp": True}
         return replace(res, solver=self.solver_name, nit=res.nit + nit, nfev=res.nfev + nfev,

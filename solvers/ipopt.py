@@ -32,42 +32,15 @@ import numpy as np
 from formulation.cycle import crank_grid
 from formulation.design import Design
 from formulation.problem import (EPIGRAPH_OBJECTIVES, LENGTH_SCALE_M, ProblemConfig, design_rows,
-                                 epigraph_terms, model_at, parameter_vector, per_angle_rows,
-                                 smooth_objective)
+                                 parameter_vector, per_angle_rows, smooth_objective)
 from .compiled import Evaluation, prepared_pieces
+from .exchange import ExchangeDesignSolver
+from .nlpsol import bounds_and_start, check_start, epigraph_start, run_nlpsol, unverified_summary
+from .options import ACTIVE_TOLERANCE, DEFAULT_IPOPT_OPTIONS, WARM_START_OPTIONS
 from .oracle import GridOracle, GridRows, row_layout, symbols  # noqa: F401 (symbols: re-exported)
 from .result import DesignResult, active_names
 from .verify import VERIFY_TOLERANCE, verify
 
-# String-keyed IPOPT options live here and only here.
-DEFAULT_IPOPT_OPTIONS = {
-    "ipopt.print_level": 0,
-    "ipopt.sb": "yes",
-    "ipopt.tol": 1e-9,
-    "ipopt.constr_viol_tol": 1e-9,
-    # 300 left 2 of 10 torque starts at N = 3600 unconverged; they converge in 181 and 737
-    # iterations (BENCHMARKS.md), so the cap is generous: a stalled solve still reports failure.
-    "ipopt.max_iter": 1000,
-    "ipopt.mu_strategy": "adaptive",
-    # MUMPS's default ordering handles the KKT's few dense columns (every row depends on all
-    # four lengths) poorly; AMD roughly halved the solve time at N = 360 (359 -> 207 ms).
-    "ipopt.mumps_pivot_order": 0,
-    # Measured on 25 starts per objective at N = 360 (same iterations, same verified optima):
-    # not recomputing the residuals after each step and not scaling the KKT matrix inside MUMPS
-    # (IPOPT scales the problem already) took the median solve from 56-95 ms to 51-78 ms.
-    "ipopt.fast_step_computation": "yes",
-    "ipopt.mumps_scaling": 0,
-    "ipopt.mumps_permuting_scaling": 0,
-    "print_time": False,
-}
-# Added for a warm start: reuse the previous multipliers and start close to the boundary.
-WARM_START_OPTIONS = {
-    "ipopt.warm_start_init_point": "yes",
-    "ipopt.warm_start_bound_push": 1e-9,
-    "ipopt.warm_start_mult_bound_push": 1e-9,
-    "ipopt.mu_init": 1e-6,
-}
-ACTIVE_TOLERANCE = 1e-6
 DERIVATIVES = ("structured", "autodiff")
 
 
@@ -91,32 +64,6 @@ def autodiff_nlp(config: ProblemConfig):
     return nlp, row_layout(counts, angle_groups, n)
 
 
-def unverified_summary(check, config: ProblemConfig) -> str:
-    """What the design a failed solve stopped at does, in words, for the result's message."""
-    return (f"IPOPT stopped at a design that swings {check.rocker_range_deg:.2f} deg (target "
-            f"{config.target_range_deg:g} deg), transmission angle {check.transmission_angle_extremes_deg[0]:.1f}"
-            f"..{check.transmission_angle_extremes_deg[1]:.1f} deg, worst violation "
-            f"{check.max_violation:.3g} in {check.worst_group}")
-
-
-def solver_stats(solver) -> dict:
-    """``solver.stats()``, or {} when the call never reached IPOPT (CasADi then has none)."""
-    try:
-        return solver.stats()
-    except RuntimeError:
-        return {}
-
-
-def epigraph_start(r_m, p, config: ProblemConfig) -> float:
-    """max_k |h_k| on the config's grid at lengths ``r_m`` (a feasible start for t)."""
-    # a start off the crank-rocker region gives NaN terms (an arccos argument past 1): the
-    # finite ones set t, 1.0 when there are none; not numpy's warning
-    with np.errstate(invalid="ignore"):
-        m = model_at(r_m, p, crank_grid(config.points))
-        h = np.asarray(epigraph_terms(m, p, config.objective), dtype=float)
-    return float(np.nanmax(np.abs(h))) if np.any(np.isfinite(h)) else 1.0
-
-
 def per_angle_function(config: ProblemConfig, x, p):
     """The named CasADi Function of one crank angle, rows(x, p, theta2), and its groups."""
     r = [x[i] * LENGTH_SCALE_M for i in range(4)]
@@ -126,27 +73,6 @@ def per_angle_function(config: ProblemConfig, x, p):
     fn = ca.Function("crank_angle", [x, p, theta], [ca.vertcat(*rows.values())],
                      ["x", "p", "theta2"], ["rows"])
     return fn, list(rows)
-
-
-def bounds_and_start(config: ProblemConfig, x0_mm, epigraph_start=None):
-    """(x0, lbx, ubx) in the NLP's scaled variables."""
-    x0 = list(np.asarray(x0_mm, dtype=float) / 1000.0 / LENGTH_SCALE_M)
-    lo, hi = config.lower_mm / 1000 / LENGTH_SCALE_M, config.upper_mm / 1000 / LENGTH_SCALE_M
-    lbx, ubx = [lo] * 4, [hi] * 4
-    if config.rocker_min_mm is not None:
-        lbx[3] = max(lo, config.rocker_min_mm / 1000 / LENGTH_SCALE_M)
-    if epigraph_start is not None:
-        x0.append(epigraph_start)
-        lbx.append(0.0)
-        ubx.append(math.inf)
-    return x0, lbx, ubx
-
-
-def check_start(x0_mm) -> np.ndarray:
-    x0_mm = np.asarray(x0_mm, dtype=float)
-    if x0_mm.shape != (4,) or not np.all(np.isfinite(x0_mm)):
-        raise ValueError(f"x0_mm = {x0_mm.tolist()}: expected 4 finite lengths in mm")
-    return x0_mm
 
 
 class IpoptDesignSolver:
@@ -203,8 +129,6 @@ class IpoptDesignSolver:
         self._warm_solver = None  # the same NLP with warm-start options, made on first use
         self._presolve = None
         if self.presolve:
-            from .exchange import ExchangeDesignSolver  # exchange imports this module
-
             # the same pieces: the structure is the same, only the grid is slots
             self._presolve = ExchangeDesignSolver(c, inner=self.presolve_inner, compile=self.compile,
                                                   ipopt_options=self.options, prepared=prepared)
@@ -288,16 +212,7 @@ class IpoptDesignSolver:
             lam = {"lam_g0": warm_start.extra["lam_g"], "lam_x0": warm_start.extra["lam_x"]}
         return x0_mm, p, args, lam
 
-    @staticmethod
-    def _run(solver, args) -> dict:
-        """One nlpsol call: {sol (None if CasADi raised), failure, stats, wall}."""
-        t0 = time.perf_counter()
-        try:
-            sol, failure = solver(**args), None
-        except RuntimeError as exc:  # CasADi raises on evaluation errors it cannot recover from
-            sol, failure = None, str(exc).splitlines()[0]
-        return {"sol": sol, "failure": failure, "stats": solver_stats(solver),
-                "wall": time.perf_counter() - t0}
+    _run = staticmethod(run_nlpsol)
 
     def _result(self, run, x0_mm, config, design, seed, t_call, warm_started=False,
                 solver=None, extra=None, nit_before=0, message_suffix="") -> DesignResult:

@@ -36,7 +36,7 @@ from formulation.design import Design
 from formulation.kinematics import dead_centre_rocker_angles
 from formulation.problem import LENGTH_SCALE_M, OBJECTIVE_UNITS, PARAMETERS, ProblemConfig, parameter_vector
 
-from .ipopt import bounds_and_start
+from .nlpsol import bounds_and_start
 from .result import DesignResult
 
 #: Problem parameters the optimum can be differentiated by, with their units.

@@ -23,5 +23,9 @@ def build_solver(name: str, config, **options):
         return SqpDesignSolver(config, **options)
     if name in ("ipopt-exchange", "sqp-exchange"):
         from .exchange import ExchangeDesignSolver
-        return ExchangeDesignSolver(config, inner=name.split("-")[0], **options)
+        from .ipopt import IpoptDesignSolver
+        # when its slots run out the exchange solves the full-grid NLP by IPOPT: wired here,
+        # so that the exchange (which the full-grid solvers use as their presolve) does not
+        # import them
+        return ExchangeDesignSolver(config, inner=name.split("-")[0], full_solver=IpoptDesignSolver, **options)
     raise ValueError(f"solver = {name!r}: expected one of {NLP_SOLVERS}")

@@ -25,40 +25,16 @@ from __future__ import annotations
 
 import time
 
-import casadi as ca
 import numpy as np
 
 from formulation.design import Design
 from formulation.problem import ProblemConfig
 from .ipopt import IpoptDesignSolver
+from .nlpsol import new_sqp
+from .options import SQP_OPTIONS
 from .quiet import c_stdout_silenced
 from .result import DesignResult
 
-SQP_OPTIONS = {
-    "qpsol": "qpoases",
-    "qpsol_options": {"printLevel": "none", "error_on_fail": False},
-    # IPOPT's own tolerances (solvers.ipopt): both paths stop at the same optimum
-    "tol_pr": 1e-9,
-    "tol_du": 1e-9,
-    "max_iter": 100,
-    "print_header": False,
-    "print_iteration": False,
-    "print_status": False,
-    "print_time": False,
-    "error_on_fail": False,
-    "calc_lam_p": False,
-    # a NaN met by a full step is part of the fast path's normal failure, reported in the result
-    "show_eval_warnings": False,
-}
-
-
-def new_sqp(name: str, nlp, options: dict):
-    """A fresh ``sqpmethod`` (about 1 ms), qpOASES's banner kept off stdout. qpOASES
-    hot-starts each QP from the last one it solved, also across solves, so a reused SQP's
-    answer depends (in its last digits, and sometimes by an iteration) on the starts solved
-    before it: a case's record would depend on which cases its worker ran first."""
-    with c_stdout_silenced():
-        return ca.nlpsol(name, "sqpmethod", nlp, options)
 
 
 class SqpDesignSolver(IpoptDesignSolver):

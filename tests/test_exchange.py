@@ -8,6 +8,7 @@ from formulation.design import Design
 from formulation.problem import ProblemConfig, evaluate_rows, max_violation, parameter_vector
 from solvers.exchange import ExchangeDesignSolver
 from solvers.ipopt import IpoptDesignSolver
+from solvers.registry import build_solver
 from solvers.starts import crank_rocker_starts
 
 POINTS = 120
@@ -16,7 +17,7 @@ POINTS = 120
 @pytest.fixture(scope="module", params=["transmission", "torque", "compact", "paper"])
 def pair(request):
     config = ProblemConfig(objective=request.param, points=POINTS)
-    return config, IpoptDesignSolver(config), ExchangeDesignSolver(config)
+    return config, IpoptDesignSolver(config), build_solver("ipopt-exchange", config)
 
 
 def test_same_optimum_as_the_full_nlp(pair):
@@ -40,9 +41,17 @@ def test_answer_satisfies_every_row_of_the_full_grid(pair):
 
 def test_too_few_slots_falls_back_to_the_full_nlp_and_says_so():
     config = ProblemConfig(objective="torque", points=POINTS)
-    r = ExchangeDesignSolver(config, slots=4).solve([250, 110, 230, 170])
+    r = build_solver("ipopt-exchange", config, slots=4).solve([250, 110, 230, 170])
     assert r.success
     assert r.extra.get("fell_back_to_full_nlp") and "full NLP" in r.message
+    assert r.x == pytest.approx(IpoptDesignSolver(config).solve([250, 110, 230, 170]).x, abs=1e-6)
+
+
+def test_too_few_slots_and_no_full_solver_is_a_failure_that_says_so():
+    config = ProblemConfig(objective="torque", points=POINTS)
+    r = ExchangeDesignSolver(config, slots=4).solve([250, 110, 230, 170])
+    assert not r.success and not r.converged and r.status == "slots_exhausted"
+    assert "slots ran out" in r.message and "no full-grid solver" in r.message
 
 
 def test_built_once_and_structure_checked():

@@ -157,7 +157,7 @@ def test_without_compilation_the_interpreted_pieces_give_the_same_answer(env, re
 
 @pytest.mark.parametrize("objective", ["transmission", "torque"])
 def test_epigraph_start_from_the_grid_rows_equals_the_numpy_model(objective):
-    from solvers.ipopt import bounds_and_start, epigraph_start
+    from solvers.nlpsol import bounds_and_start, epigraph_start
     from solvers.oracle import GridRows
 
     config = ProblemConfig(objective=objective, points=90)
