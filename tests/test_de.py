@@ -11,13 +11,15 @@ import numpy as np
 import pytest
 
 import independent
+from test_population import EDGE_MM
 from formulation.cycle import crank_grid
 from formulation.design import Design, LinkLengths
 from formulation.grashof import GrashofClass, classify
-from formulation.kinematics import paper_form, rocker_range, smooth_form
-from formulation.problem import OBJECTIVES, ProblemConfig, evaluate_rows, objective_value, parameter_vector, violation
-from formulation.statics import UNKNOWNS, equilibrium_system, solve_equilibrium
+from formulation.kinematics import rocker_range
+from formulation.problem import ProblemConfig, evaluate_rows, parameter_vector, violation
+from formulation import paper_model as pm, population
 from solvers import de
+from solvers.de import constrained, paper
 from solvers.verify import VERIFY_TOLERANCE, verify
 
 PAPER_MM = np.array([280.0, 104.0, 235.0, 164.0])
@@ -50,7 +52,7 @@ def independent_check(lengths_mm, config: ProblemConfig, tol: float = VERIFY_TOL
 def test_paper_population_is_exactly_50():
     config = ProblemConfig(objective="paper", points=36)
     calls = []
-    fn = de.PaperPseudoObjective("intended", crank_grid(36), config)
+    fn = paper.PaperPseudoObjective("intended", crank_grid(36), config)
 
     def spy(x):
         calls.append(np.shape(x))
@@ -58,7 +60,7 @@ def test_paper_population_is_exactly_50():
 
     # the same init the solver uses, through scipy directly, to see the first population
     from scipy.optimize import differential_evolution
-    init = de.paper_population(0, [(100.0, 300.0)] * 4)
+    init = paper.paper_population(0, [(100.0, 300.0)] * 4)
     assert init.shape == (50, 4)
     res = differential_evolution(spy, [(100.0, 300.0)] * 4, init=init, maxiter=3, polish=False,
                                  vectorized=True, updating="deferred", seed=0)
@@ -67,73 +69,6 @@ def test_paper_population_is_exactly_50():
     r = de.solve_paper_de("printed", config, seed=0, maxiter=20)
     assert r.extra["population"] == de.PAPER_POPULATION == 50
     assert r.nfev == 50 * (r.nit + 1)  # every generation evaluates exactly 50 individuals
-
-
-def test_paper_cycle_is_eqs_1_to_9_as_printed():
-    theta2 = crank_grid(360)
-    c = de.paper_cycle(PAPER_MM[:, None], theta2)
-    ref = paper_form(*(PAPER_MM / 1000.0), theta2)
-    np.testing.assert_allclose(np.radians(c["theta4_eq8_9_deg"][0]), ref["theta4"], atol=1e-12)
-    np.testing.assert_allclose(np.radians(c["gamma_deg"][0]), ref["gamma"], atol=1e-12)
-    # the paper's reported extremes, 16.33 and 96.02 deg, are the interior angle 180 - theta4
-    assert c["theta4_interior_deg"].min() == pytest.approx(16.33, abs=0.01)
-    assert c["theta4_interior_deg"].max() == pytest.approx(96.02, abs=0.01)
-
-
-def test_matlab_acos_sign_convention():
-    # MATLAB: acos(2) = 0 + 1.3170i, acos(-2) = pi - 1.3170i (acos(z) = -i log(z + i sqrt(1 - z^2)))
-    z = np.array([2.0, -2.0, 0.3])
-    np.testing.assert_allclose(de.matlab_acos_imag(z), [math.acosh(2), -math.acosh(2), 0.0])
-    direct = -1j * np.log(z + 1j * np.sqrt((1 - z**2).astype(complex)))
-    np.testing.assert_allclose(de.matlab_acos_imag(z), direct.imag, atol=1e-12)
-    # numpy's branch is the opposite for z > 1: a Python port of eq 24 would flip what it misses
-    assert np.arccos(complex(2.0, 0.0)).imag == pytest.approx(-math.acosh(2))
-
-
-def test_printed_g1_never_acts_and_intended_does():
-    rng = np.random.default_rng(1)
-    x = rng.uniform(100, 300, size=(4, 400))
-    theta2 = crank_grid(72)
-    printed = de.paper_terms(x, "printed", theta2)
-    intended = de.paper_terms(x, "intended", theta2)
-    assert np.all(printed["g1"] <= 0.0)  # -min(gamma)/30 deg: gamma >= 0 always
-    assert np.all(np.maximum(de.PAPER_PENALTY_FLOOR, printed["g1"]) == de.PAPER_PENALTY_FLOOR)
-    small = intended["gamma_min_deg"] < 30.0
-    assert small.any() and np.all(intended["g1"][small] > 0) and np.all(intended["g1"][~small] <= 0)
-
-
-def test_printed_h2_rewards_no_motion_and_intended_the_target():
-    theta2 = crank_grid(3600)  # 0.1 deg: the grid's extremes are the dead centres' to ~1e-4 deg
-    printed = de.paper_terms(PAPER_MM[:, None], "printed", theta2)
-    intended = de.paper_terms(PAPER_MM[:, None], "intended", theta2)
-    swing = printed["rocker_swing_deg"][0]
-    assert printed["h2"][0] == pytest.approx(swing / 80.0)  # ~1 at an 80 deg design: penalised
-    assert intended["h2"][0] == pytest.approx(abs(swing - 80.0) / 80.0)  # ~0.004
-    assert intended["h3"][0] == 0.0 and printed["h3"][0] > 0.8  # gamma 48-148 deg is inside the band
-    # eq 31 at the paper's design from closed forms (tests/independent.py): FO the folded
-    # interior angle (16.33 deg), the swing the dead-centre range, gamma's extremes at
-    # theta2 = 0 and 180 deg; h1 = 0 (it assembles), printed g1 < 0 and intended h3 = g1 = 0
-    # fall to the 1e-10 floor
-    r = PAPER_MM / 1000
-    fo = independent.interior_extremes_deg(*r)[0]
-    rng = math.degrees(independent.rocker_range_rad(*r))
-    g_lo, g_hi = (math.degrees(v) for v in independent.transmission_extremes_rad(*r))
-    assert fo == pytest.approx(16.33, abs=0.005) and rng == pytest.approx(79.69, abs=0.005)  # section 5
-    assert swing == pytest.approx(rng, abs=1e-3)
-    assert printed["F"][0] == pytest.approx(fo + (rng / 80) ** 2 + ((g_hi - g_lo) / 120) ** 2, abs=1e-3)
-    assert intended["F"][0] == pytest.approx(fo + 1000 * ((80 - rng) / 80) ** 2, abs=1e-3)
-
-
-def test_printed_h1_misses_the_failures_with_z_below_minus_one():
-    # r3 + r4 = 350 < s_max = r1 + r2 = 380: gamma's argument < -1 near theta2 = 180 deg,
-    # while |r3 - r4| = 50 < s_min = 180, so the linkage assembles elsewhere
-    x = np.array([[280.0], [100.0], [150.0], [200.0]])
-    theta2 = crank_grid(360)
-    assert de.paper_terms(x, "printed", theta2)["h1"][0] == 0.0
-    assert de.paper_terms(x, "intended", theta2)["h1"][0] > 0.1
-    # and one that fails with z > 1 only (s_min = 20 < |r3 - r4| = 100) is caught by both
-    y = np.array([[120.0], [100.0], [250.0], [150.0]])
-    assert de.paper_terms(y, "printed", theta2)["h1"][0] > 0 and de.paper_terms(y, "intended", theta2)["h1"][0] > 0
 
 
 @pytest.fixture(scope="module")
@@ -163,7 +98,7 @@ def test_paper_readings_find_what_the_docstring_says(paper_runs):
         v, _ = independent.worst(x, ProblemConfig(objective="paper"))
         assert not r.success and v > VERIFY_TOLERANCE
         # the pseudo-objective depends on the length ratios only: a scaled copy scores the same
-        scaled = de.paper_terms(np.c_[x, 1.3 * x], "intended", crank_grid(72))["F"]
+        scaled = pm.paper_terms(np.c_[x, 1.3 * x], "intended", crank_grid(72))["F"]
         assert scaled[0] == pytest.approx(scaled[1], rel=1e-9)
     # one shape, any scale: the two seeds find similar linkages
     a, b = (np.array(r.x) for r in paper_runs["intended"])
@@ -171,7 +106,7 @@ def test_paper_readings_find_what_the_docstring_says(paper_runs):
     for reading, runs in paper_runs.items():
         for r in runs:  # neither recovers the paper's design
             assert np.linalg.norm(np.array(r.x) - PAPER_MM) > 50.0
-            assert r.extra["pseudo_objective"] < de.paper_terms(PAPER_MM[:, None], reading, crank_grid(72))["F"][0]
+            assert r.extra["pseudo_objective"] < pm.paper_terms(PAPER_MM[:, None], reading, crank_grid(72))["F"][0]
 
 
 def test_paper_de_same_seed_same_result(paper_runs):
@@ -199,34 +134,6 @@ def test_section_stage_as_printed_runs_to_the_largest_tube():
 
 # --- DE on our problem --------------------------------------------------------------------------
 
-def test_objective_columns_equal_objective_value():
-    theta2 = crank_grid(90)  # 4 deg steps: theta2 = 0 and 180 deg, gamma's extremes, are on it
-    p = parameter_vector(ProblemConfig(), Design())
-    designs = np.array([PAPER_MM, [250.0, 100.0, 220.0, 190.0], [200.0, 110.0, 180.0, 160.0]]).T
-    for objective in OBJECTIVES:
-        cols = de.objective_columns(designs, p, objective, theta2)
-        for k in range(designs.shape[1]):
-            assert cols[k] == pytest.approx(objective_value(designs[:, k] / 1000, p, objective, theta2), rel=1e-12)
-    # and each against a value of its own: the sum of the lengths; the interior angle of the
-    # folded dead centre (law of cosines, |O2B| = r3 - r2); the closed-form transmission
-    # extremes; the torque of the 9x9 equilibrium solve (eq 13)
-    np.testing.assert_allclose(de.objective_columns(designs, p, "compact", theta2), designs.sum(axis=0), rtol=1e-12)
-    folded = [independent.interior_extremes_deg(*(designs[:, k] / 1000))[0] for k in range(3)]
-    np.testing.assert_allclose(de.objective_columns(designs, p, "paper", theta2), folded, rtol=1e-12)
-    assert folded[0] == pytest.approx(16.33, abs=0.005)  # the paper's minimum, section 5
-    worst = [max(90 - lo, hi - 90) for lo, hi in
-             (map(math.degrees, independent.transmission_extremes_rad(*(designs[:, k] / 1000))) for k in range(3))]
-    np.testing.assert_allclose(de.objective_columns(designs, p, "transmission", theta2), worst, rtol=1e-12)
-    load = Design().load
-    for k in range(3):
-        r = designs[:, k] / 1000
-        kin = smooth_form(*r, theta2)
-        A, B = equilibrium_system(*r[1:], theta2, kin["theta3"], kin["theta4"], *load.components_n, load.arm_m)
-        t = solve_equilibrium(A, B)[:, UNKNOWNS.index("T")]
-        assert de.objective_columns(designs[:, k:k + 1], p, "torque", theta2)[0] == pytest.approx(
-            float(np.max(np.abs(t))), rel=1e-9)
-
-
 def test_group_violations_handle_nan_and_match_the_rows():
     config = ProblemConfig(points=90)
     p = parameter_vector(config, Design())
@@ -234,7 +141,7 @@ def test_group_violations_handle_nan_and_match_the_rows():
     # the paper's design; a triple rocker (s + l = 250 > p + q = 220) that cannot assemble
     # near theta2 = 0 (|r3 - r4| = 40 > r1 - r2 = 10); four equal links
     x = np.array([PAPER_MM, [110.0, 100.0, 150.0, 110.0], [100.0, 100.0, 100.0, 100.0]]).T
-    v = de.group_violations(x, p, config, theta2)
+    v = constrained.group_violations(x, p, config, theta2)
     assert set(v) == set(de.DE_GROUPS)
     for g, vals in v.items():
         assert vals.shape == (3,) and np.all(np.isfinite(vals)) and np.all(vals >= 0), g
@@ -246,12 +153,6 @@ def test_group_violations_handle_nan_and_match_the_rows():
     assert v["grashof"][2] > 0 and v["rocker_range"][2] > 0  # a change point is never feasible
 
 
-# Linkages at the edges of the model: the paper's design; coupler and rocker collinear at
-# theta2 = 0 (|r3 - r4| = r1 - r2, sin(theta3 - theta4) = 0 there); a change point; a crank
-# as long as the ground; equal links; two that cannot assemble over part of the cycle.
-EDGE_MM = np.array([[280.0, 104.0, 235.0, 164.0], [280.0, 100.0, 100.0, 280.0], [280.0, 100.0, 280.0, 100.0],
-                    [280.0, 280.0, 100.0, 100.0], [100.0, 100.0, 100.0, 100.0], [280.0, 100.0, 190.0, 90.0],
-                    [280.0, 300.0, 300.0, 300.0], [280.0, 100.0, 200.0, 180.0]]).T
 DE_OPTIMUM_MM = np.array([280.0, 100.0, 253.36775624747634, 155.57885498788727])  # transmission, seed 5
 
 
@@ -274,18 +175,18 @@ def test_fast_group_violations_are_the_reference_bit_for_bit(objective, points, 
         x[0] = ground_mm
     checked = 0
     for band in (de.RANGE_BAND, 1.0):  # a wide band makes many near-optimal designs feasible
-        ref = de.group_violations(x, p, config, theta2, band)
-        fast, values, given = de.fast_group_violations(x, p, config, theta2, band, objective)
+        ref = constrained.group_violations(x, p, config, theta2, band)
+        fast, values, given = constrained.fast_group_violations(x, p, config, theta2, band, objective)
         assert list(fast) == list(ref)
         for g in ref:
             np.testing.assert_array_equal(fast[g], ref[g], err_msg=g)
             np.testing.assert_array_equal(np.signbit(fast[g]), np.signbit(ref[g]), err_msg=g)
-        assert any(np.any(ref[g] == de.NAN_VIOLATION) for g in de.PER_ANGLE_GROUPS)  # NaN rows were there
+        assert any(np.any(ref[g] == de.NAN_VIOLATION) for g in population.PER_ANGLE_GROUPS)  # NaN rows were there
         feasible = ~(sum(ref.values()) > 0)  # scipy's test
         if objective in ("transmission", "torque"):
             np.testing.assert_array_equal(given, feasible)
             with np.errstate(all="ignore"):
-                np.testing.assert_array_equal(values[given], de.objective_columns(x[:, given], p, objective, theta2))
+                np.testing.assert_array_equal(values[given], population.objective_columns(x[:, given], p, objective, theta2))
             checked += int(given.sum())
         else:
             assert not given.any()

@@ -1,0 +1,24 @@
+"""Differential evolution (``scipy.optimize.differential_evolution``) for the link lengths,
+two of them, both returning the :class:`~solvers.result.DesignResult` of every solver and
+both verified on the fine grid against *our* constraints:
+
+* :mod:`solvers.de.constrained`: DE on our problem, the same named constraint groups and
+  objectives as the NLP (:func:`solve_de`; :mod:`solvers.de.polish`, its optional SLSQP
+  step with the exact range equality);
+* :mod:`solvers.de.paper`: the paper's own method (section 4, eqs 24-33), as printed and in
+  its intended reading (:func:`solve_paper_de`, and the section stage
+  :func:`solve_paper_section_de`).
+
+The equations they evaluate live in :mod:`formulation`: the population kernel in
+:mod:`formulation.population`, the paper's printed forms in :mod:`formulation.paper_model`.
+"""
+from .common import NAN_VIOLATION
+from .constrained import DE_GROUPS, RANGE_BAND, DEConstraints, DEObjective, solve_de
+from .paper import PAPER_POPULATION, PAPER_READINGS, SectionDEResult, paper_terms, solve_paper_de, solve_paper_section_de
+from .polish import polish_slsqp
+
+# PAPER_READINGS (the values of solve_paper_de's ``reading``) and paper_terms (the terms it
+# reports in ``extra["terms"]``) are the paper's DE's interface as well as the model's.
+__all__ = ["DE_GROUPS", "NAN_VIOLATION", "PAPER_POPULATION", "PAPER_READINGS", "RANGE_BAND", "DEConstraints",
+           "DEObjective", "SectionDEResult", "paper_terms", "polish_slsqp", "solve_de", "solve_paper_de",
+           "solve_paper_section_de"]
