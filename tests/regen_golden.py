@@ -1,7 +1,8 @@
 """Regenerate the golden files in tests/golden/: ``python -m tests.regen_golden``.
 
 The LaTeX renderer's fixed-input files (tests/test_latex.py) and the cells of every table
-that `reproduce --quick` writes (tests/test_reproduce_golden.py, one quick run, about a minute).
+that `reproduce --quick` and `reproduce` write (tests/test_reproduce_golden.py: one quick and
+one full run, about three minutes on two cores).
 
 The only way those files change; review ``git diff tests/golden`` before committing.
 """
@@ -15,4 +16,4 @@ if __name__ == "__main__":
     os.environ["REGEN_GOLDEN"] = "1"
     here = Path(__file__).parent
     sys.exit(pytest.main(["-q", "-p", "no:cacheprovider", str(here / "test_latex.py"),
-                          str(here / "test_reproduce_golden.py"), "-k", "golden"]))
+                          str(here / "test_reproduce_golden.py"), "-k", "golden", "-m", "slow or not slow"]))

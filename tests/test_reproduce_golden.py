@@ -1,6 +1,8 @@
 """Every table `ankle-design reproduce --quick` writes holds the cells it held when the golden
 files in ``tests/golden/reproduce-quick/`` were made (wall-time columns aside), so that a
-change meant to move code and not numbers is seen to keep every number a reader gets.
+change meant to move code and not numbers is seen to keep every number a reader gets; the
+same for the full `ankle-design reproduce` (``tests/golden/reproduce/``, marked slow: about
+a minute and a half on two cores, run with ``-m slow``).
 
 A golden file is the table's caption, header and rows as typeset (tests/table_cells.py). They
 change only by an explicit command, ``python -m tests.regen_golden`` (or ``REGEN_GOLDEN=1
@@ -15,31 +17,42 @@ import pytest
 
 from table_cells import golden_of, golden_text, table_cells, without_timings
 
-GOLDEN = Path(__file__).parent / "golden" / "reproduce-quick"
+GOLDEN = Path(__file__).parent / "golden"
 REGEN = os.environ.get("REGEN_GOLDEN") == "1"
 
 
-def _written(out: Path) -> dict:
-    return {p.stem: golden_of(p) for p in sorted((out / "tables").glob("*.tex"))}
-
-
-def test_quick_tables_are_the_golden_ones(quick_run):
-    out, code, _ = quick_run
-    assert code == 0
-    written = _written(out)
+def check_tables(out: Path, golden_dir: Path) -> None:
+    """The tables under ``out/tables`` against the golden files of ``golden_dir`` (rewritten
+    first under REGEN_GOLDEN=1)."""
+    written = {p.stem: golden_of(p) for p in sorted((out / "tables").glob("*.tex"))}
     if REGEN:
-        GOLDEN.mkdir(parents=True, exist_ok=True)
-        for old in GOLDEN.glob("*.tsv"):
+        golden_dir.mkdir(parents=True, exist_ok=True)
+        for old in golden_dir.glob("*.tsv"):
             old.unlink()
         for name, text in written.items():
-            (GOLDEN / f"{name}.tsv").write_text(text, encoding="utf-8")
-    golden = {p.stem: p.read_text(encoding="utf-8") for p in sorted(GOLDEN.glob("*.tsv"))}
-    assert golden, f"no golden files in {GOLDEN}: run `python -m tests.regen_golden`"
+            (golden_dir / f"{name}.tsv").write_text(text, encoding="utf-8")
+    golden = {p.stem: p.read_text(encoding="utf-8") for p in sorted(golden_dir.glob("*.tsv"))}
+    assert golden, f"no golden files in {golden_dir}: run `python -m tests.regen_golden`"
     assert set(written) == set(golden), "tables written and golden differ: " \
         f"new {sorted(set(written) - set(golden))}, gone {sorted(set(golden) - set(written))}"
     changed = [name for name in golden if written[name] != golden[name]]
     assert not changed, f"cells differ from the golden files in {changed}; if intended, run " \
                         "`python -m tests.regen_golden` and review the diff"
+
+
+def test_quick_tables_are_the_golden_ones(quick_run):
+    out, code, _ = quick_run
+    assert code == 0
+    check_tables(out, GOLDEN / "reproduce-quick")
+
+
+@pytest.mark.slow
+def test_full_tables_are_the_golden_ones(tmp_path):
+    from studies import cli
+
+    out = tmp_path / "results"
+    assert cli.main(["reproduce", "--out", str(out), "--no-progress"]) == 0
+    check_tables(out, GOLDEN / "reproduce")
 
 
 TABLE = r"""\begin{table}
