@@ -180,7 +180,7 @@ class CohortDesignSolver:
         """``derivatives``: "structured" (the single NLP's per-angle pieces and their maps,
         compiled when ``compile`` and a C compiler allow, as in :mod:`solvers.oracle`,
         assembled per setting) or "autodiff" (CasADi's AD of one SX graph of every setting
-        and angle: the first formulation, kept as the reference; seconds to build)."""
+        and angle: the reference the structured derivatives are tested against; slow to build)."""
         if derivatives not in DERIVATIVES:
             raise ValueError(f"derivatives = {derivatives!r}: expected one of {DERIVATIVES}")
         self.derivatives, self.compile = derivatives, bool(compile)

@@ -9,8 +9,8 @@ and the length box is ``lbx/ubx``, so multi-start and what-if studies re-solve t
 Derivatives: by default (``derivatives="structured"``) IPOPT gets the Jacobian and the
 Hessian of the Lagrangian from the small per-angle Functions of :mod:`solvers.oracle`,
 compiled when a C compiler is there (:mod:`solvers.compiled`); ``derivatives="autodiff"``
-is the earlier build, CasADi's AD of the whole N-angle SX graph, kept as the second
-formulation the tests compare against and as the benchmark's baseline.
+is CasADi's AD of the whole N-angle SX graph: the second formulation the tests compare the
+structured derivatives against, and the benchmark's baseline.
 
 Presolve (default, structured derivatives): an interior-point method spends its first
 iterations finding which of the thousands of rows matter. The constraint exchange of
@@ -46,7 +46,7 @@ DERIVATIVES = ("structured", "autodiff")
 
 def autodiff_nlp(config: ProblemConfig):
     """The NLP as one SX graph over the whole grid, CasADi differentiating all of it: the
-    first formulation, kept as the reference of the structured one. Returns (nlp, rows)."""
+    reference of the structured derivatives. Returns (nlp, rows)."""
     n = config.points
     x, p = symbols(config)
     r = [x[i] * LENGTH_SCALE_M for i in range(4)]

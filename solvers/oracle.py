@@ -3,7 +3,7 @@
 Every per-angle constraint row depends on the 4-5 decision variables only, so the
 constraint Jacobian is N dense 9x5 blocks and the Hessian of the Lagrangian a sum of N
 5x5 matrices. Left to itself, CasADi differentiates the whole N-angle expression graph
-(0.65 s to build at N = 360, and sparse-matrix bookkeeping at every evaluation). Here the
+(slow to build, and sparse-matrix bookkeeping at every evaluation: BENCHMARKS.md). Here the
 per-angle rows, their Jacobian and the Hessian of lambda . rows are three small SX
 Functions of (x, p, theta2[, lambda]), mapped over the grid (the Hessians summed by the
 map itself) and handed to ``nlpsol`` as its derivative functions (``jac_fg``/``hess_lag``

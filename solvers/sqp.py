@@ -5,7 +5,7 @@ same structured and compiled derivatives) solved by CasADi's ``sqpmethod`` with 
 active-set QP solver qpOASES: 4-5 variables and a few thousand rows.
 
 Most of an SQP's time goes into its first QPs, far from the optimum, where the active set
-changes row by row over thousands of rows (torque at N = 360: 17 of 23 ms). So the SQP is
+changes row by row over thousands of rows (BENCHMARKS.md, "Speed"). So the SQP is
 started where those changes are already made: the constraint-exchange loop of
 :mod:`solvers.exchange` solves the problem on a few crank angles (cheap QPs), and its
 optimum and multipliers (each slot's on its angle's rows, zero elsewhere) start the

@@ -73,7 +73,7 @@ VOLATILE_FIELDS = ("wall_time_s", "versions", "worker")
 _CACHES: dict[str, dict] = {}  # per process: study module -> its cache
 #: Cases go to the workers in chunks, about this many chunks per worker (so the work stays
 #: balanced) and at most MAX_CHUNK cases each (so a kill loses little): one task per case
-#: cost 0.9 ms per case on a process pool and 3.7 ms on a LocalCluster (BENCHMARKS.md).
+#: costs more per case than the cheapest cases themselves (BENCHMARKS.md, "Study engine").
 CHUNKS_PER_WORKER = 8
 MAX_CHUNK = 32
 
