@@ -270,12 +270,11 @@ def compare(config: CompareConfig, out_dir) -> StudyResult:
     >>> sorted(s.to_frame()["solver"])
     ['de', 'ipopt']
     """
-    from studies.compare import run_study
-    from studies.compare.outputs import write_outputs
+    from studies.compare import outputs, run_study
 
     out = _out(out_dir)
     outcome = run_study(config, out)
-    summary = write_outputs(outcome.records, config, out)
+    summary = outputs.write_outputs(outcome.records, config, out)
     return StudyResult("compare", summary, out, out / "cases.csv")
 
 
@@ -364,7 +363,7 @@ class PatientsConfig:
 
     def study_config(self):
         """The cohort study these options run (in this process)."""
-        from studies.patient_cohort import CohortStudyConfig
+        from studies.patients.cohort import CohortStudyConfig
 
         return CohortStudyConfig(patients=self.patients, design_mm=tuple(self.lengths_mm), model=self.model,
                                  mounting=self.mounting, redesign=self.redesign,
@@ -403,7 +402,7 @@ def patients(config: PatientsConfig, out_dir) -> StudyResult:
     >>> list(df["id"]), bool(df["hand_torque_nm"][0] > 0)
     (['tall'], True)
     """
-    from studies import patient_cohort, patient_rows
+    from studies.patients import cohort as patient_cohort, rows as patient_rows
 
     out = _out(out_dir)
     design = config.design()

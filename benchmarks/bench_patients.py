@@ -5,7 +5,7 @@ command as the cohort grows.
     python benchmarks/bench_patients.py [--check 2000] [--redesign 200] [--memory 2000 20000]
 
 Rewrites only the section "## Patients" of BENCHMARKS.md. Each executor row is one
-:func:`studies.patient_cohort.run` into an empty directory (blocks of 50 patients, records
+:func:`studies.patients.cohort.run` into an empty directory (blocks of 50 patients, records
 written, no resume), timed as a whole: plan, the executor's start-up (spawned processes import
 CasADi and build their solver; a LocalCluster is started before the timer), every patient and
 every record. The memory rows run the command itself (`ankle-design patients --cohort FILE
@@ -26,8 +26,8 @@ from bench_engine import executors
 from bench_nlp import _machine_line, machine_info, write_sections
 
 from formulation.patient import Patient
-from studies import patient_cohort
-from studies.patient_cohort import BLOCK_SIZE, CohortStudyConfig
+from studies.patients import cohort as patient_cohort
+from studies.patients.cohort import BLOCK_SIZE, CohortStudyConfig
 
 HEADING = "## Patients"
 HEADER = "id,sex,height_m,mass_kg,plantar_deg,dorsi_deg,strength_fraction"
@@ -93,7 +93,7 @@ def main(argv=None) -> int:
     serial = {r["what"]: r["wall_s"] / r["patients"] for r in rows if r["executor"] == "serial"}
     command = " ".join(["python benchmarks/bench_patients.py", *(argv if argv is not None else sys.argv[1:])])
     out = [HEADING, "", f"`{command}`", "",
-           f"Each row: one `studies.patient_cohort.run` of a seeded cohort (heights 1.45-2.00 m, masses 40-150 kg, "
+           f"Each row: one `studies.patients.cohort.run` of a seeded cohort (heights 1.45-2.00 m, masses 40-150 kg, "
            f"ankle windows 30-90 deg, strength 0.3-1) into an empty directory, in blocks of {BLOCK_SIZE} patients; "
            "wall time of the whole call, the start-up of spawned processes and every record included (the "
            "LocalCluster is started before the timer). The check is `formulation.patient.check_device` on 3600 "

@@ -1,4 +1,4 @@
-"""One device for a cohort (solvers.cohort, studies.cohort_device).
+"""One device for a cohort (solvers.cohort, studies.patients.device).
 
 References: the closed-form swing and transmission-angle extremes of formulation.kinematics,
 formulation.cycle.analyze's hand torque on each setting's linkage, the patients' windows and
@@ -19,7 +19,7 @@ from solvers.cohort import CohortDesignSolver
 from solvers.ipopt import IpoptDesignSolver
 from solvers.verify import VERIFY_TOLERANCE
 from studies.cli import main
-from studies.cohort_device import design_cohort_device
+from studies.patients.device import design_cohort_device
 
 POINTS = 120
 SETTINGS = (40.0, 60.0, 80.0)

@@ -19,10 +19,11 @@ from pathlib import Path
 import pytest
 
 from formulation.patient import LoadModel, Patient, check_device
-from studies import engine, patient_cohort
+from studies import engine
+from studies.patients import cohort as patient_cohort
 from studies.cli import main
-from studies.patient_cohort import CohortStudyConfig
-from studies.patient_rows import CHECK_POINTS, check_summary
+from studies.patients.cohort import CohortStudyConfig
+from studies.patients.rows import CHECK_POINTS, check_summary
 from table_cells import table_cells
 
 HEADER = "id,sex,height_m,mass_kg,plantar_deg,dorsi_deg,strength_fraction"

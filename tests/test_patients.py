@@ -194,8 +194,8 @@ def test_bad_patients_raise_naming_the_field(kwargs, words):
 @pytest.mark.parametrize("name", ["sqp", "ipopt"])
 def test_redesign_meets_the_patients_swing_on_the_fine_grid(name):
     from solvers.ipopt import IpoptDesignSolver
-    from studies.patient_cohort import redesign_solver
-    from studies.patient_rows import redesign
+    from studies.patients.cohort import redesign_solver
+    from studies.patients.rows import redesign
 
     solver = redesign_solver(name, 90, (50.0, 300.0))
     builds = IpoptDesignSolver.builds

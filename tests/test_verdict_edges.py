@@ -34,10 +34,10 @@ import independent as ind
 from formulation.design import Design, LinkLengths, Material
 from formulation.patient import LoadModel, Patient, check_device
 from formulation.problem import ProblemConfig
-from studies import patient_rows as rows_of
-from studies import patients as pat
+from studies.patients import rows as rows_of
+from studies.patients.sweep import VERDICT_LABELS, verdict_code
 from studies.cli import main
-from studies.cohort_device import suits, worst_case
+from studies.patients.device import suits, worst_case
 
 G = 9.80665  # standard gravity, m/s^2
 WINTER_FOOT_SHANK = 0.0145 + 0.0465  # Winter, Table 4.1: foot + leg, of body mass
@@ -335,8 +335,8 @@ CODES = {"pass": 0, "fail: range": 1, "fail: torque": 2, "fail: stress": 3, "fai
 
 @pytest.mark.parametrize("name", SCENARIOS)
 def test_verdict_code_names_the_failing_criterion(name):
-    code = pat.verdict_code(_check(name).verdict)
-    assert pat.VERDICT_LABELS[code] == LABELS[name]
+    code = verdict_code(_check(name).verdict)
+    assert VERDICT_LABELS[code] == LABELS[name]
     assert code == CODES[LABELS[name]]  # the sweep's heat-map colours are these codes
 
 

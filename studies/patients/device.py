@@ -10,7 +10,7 @@ as the cohort's longest load arm r_E, so every foot sits on the rail.
 A setting *suits* a patient when :func:`formulation.patient.check_device` passes both the
 range (its swing inside the patient's window, ``--mounting``) and the torque criterion (the
 hand torque at that patient's own load within their capacity), the rules of the per-patient
-table of :mod:`studies.patient_rows`.
+table of :mod:`studies.patients.rows`.
 """
 from __future__ import annotations
 
@@ -23,9 +23,9 @@ from formulation.design import Design, LinkLengths
 from formulation.patient import LoadModel, Patient, check_device, patient_load
 from formulation.problem import ProblemConfig
 
-from .atomic import write_text
-from .latex import write_table
-from .patient_rows import _jsonable, write_rows_csv
+from ..atomic import write_text
+from ..latex import write_table
+from .rows import _jsonable, write_rows_csv
 
 COHORT_STARTS = 4
 CHECK_POINTS = 3600

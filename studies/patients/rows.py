@@ -4,7 +4,7 @@ designed for them, and the row as the CSV file, the JSON file and the LaTeX tabl
 :func:`check_summary` is the one-patient JSON object of ``ankle-design patients --json``;
 :func:`redesign` the device designed for a patient (objective torque, the target swing their
 ankle window allows); :func:`flat_row` the row of ``patients.csv``. The one-patient command,
-the cohort on the engine (:mod:`studies.patient_cohort`) and the percentile and sweep studies
+the cohort on the engine (:mod:`studies.patients.cohort`) and the percentile and sweep studies
 all make their rows here, so a number means the same in every output.
 """
 from __future__ import annotations
@@ -22,11 +22,14 @@ from formulation.design import Design, LinkLengths
 from formulation.grashof import require_crank_rocker
 from formulation.patient import LoadModel, Patient, PatientCheck, check_device, design_for, target_swing_deg
 
-from .atomic import write_text
+from ..atomic import write_text
 
 PAPER_LENGTHS_MM = tuple(LinkLengths.paper().as_mm())
 CHECK_POINTS = 3600  # crank angles of the check (0.1 deg)
 REDESIGN_STARTS = 4
+# The paper's box is 100-300 mm; a swing of 0.9 x 35 deg needs a crank shorter than 100 mm
+# (r2 = 100, r4 = 300 mm swings about 39 deg), so the patient redesign lowers the floor.
+REDESIGN_BOUNDS_MM = (50.0, 300.0)
 
 
 def redesign(patient: Patient, solver, model: LoadModel, safety_fraction: float = 0.9,
@@ -150,7 +153,7 @@ TEX_FORMATS = {"height_m": ".3f", "mass_kg": ".1f", "load_n": ".1f", "load_arm_m
 
 
 def write_table_tex(path: Path, flat: list[dict], caption: str, label: str, redesigned: bool) -> Path:
-    from .latex import write_table
+    from ..latex import write_table
 
     columns = list(TEX_COLUMNS)
     if redesigned:

@@ -32,12 +32,12 @@ from formulation.grashof import require_crank_rocker
 from formulation.patient import LoadModel, check_device
 from formulation.problem import ProblemConfig
 
-from . import engine
-from .atomic import atomic_path
-from .latex import write_table
-from .patient_rows import (CHECK_POINTS, CSV_COLUMNS, REDESIGN_COLUMNS, check_summary, flat_row, redesign,
+from .. import engine
+from ..atomic import atomic_path
+from ..latex import write_table
+from .rows import (CHECK_POINTS, CSV_COLUMNS, REDESIGN_COLUMNS, check_summary, flat_row, redesign,
                            write_table_tex)
-from .report import jsonable
+from ..report import jsonable
 
 BLOCK_SIZE = 50  # patients per case (a record): a killed run loses at most one block per worker
 TEX_MAX_ROWS = 200

@@ -1,0 +1,148 @@
+"""Patients from where a user gives them: the one-patient options, the rows of a cohort CSV
+file (``--cohort``, every cell checked, errors naming the row and the column), and the NHANES
+percentile patients (``--percentiles``)."""
+from __future__ import annotations
+
+import csv
+import io
+import math
+from pathlib import Path
+
+
+from formulation.patient import (ANKLE_RANGE_DEG, HEIGHT_RANGE_M, MASS_RANGE_KG, SEXES, Patient,
+                                 PatientError, percentile_table)
+
+from ..validate import UsageError
+
+# The patients are held in memory (about 0.45 kB each: 44 MB for 100 000, BENCHMARKS.md); the
+# records and the outputs are streamed
+MAX_COHORT_ROWS = 1_000_000
+
+# Patient field -> command-line option / cohort CSV column
+OPTIONS = {"height_m": "--height-m", "mass_kg": "--mass-kg", "sex": "--sex",
+           "plantarflexion_deg": "--plantar-deg", "dorsiflexion_deg": "--dorsi-deg",
+           "strength_fraction": "--strength-fraction", "arm_torque_nm": "--arm-torque-nm"}
+COLUMNS = {"id": None, "sex": "sex", "height_m": "height_m", "mass_kg": "mass_kg",
+           "plantar_deg": "plantarflexion_deg", "dorsi_deg": "dorsiflexion_deg",
+           "strength_fraction": "strength_fraction"}
+REQUIRED_COLUMNS = ("id", "sex", "height_m", "mass_kg")
+FIELD_COLUMNS = {f: c for c, f in COLUMNS.items() if f}
+
+
+def _field_in(message: str) -> str | None:
+    for f in sorted(OPTIONS, key=len, reverse=True):
+        if message.startswith(f"Patient.{f}"):
+            return f
+    if message.startswith("Patient.plantarflexion_deg + dorsiflexion_deg"):
+        return "plantarflexion_deg"
+    return None
+
+
+def make_patient(values: dict, where) -> Patient:
+    """``Patient(**values)``; a bad value re-raised as UsageError prefixed by ``where(field)``."""
+    try:
+        return Patient(**values)
+    except PatientError as exc:
+        raise UsageError(f"{where(_field_in(str(exc)))}: {exc}") from None
+
+
+def patient_from_args(args) -> Patient:
+    missing = [o for o, v in (("--height-m", args.height_m), ("--mass-kg", args.mass_kg), ("--sex", args.sex))
+               if v is None]
+    if missing:
+        raise UsageError(f"{', '.join(missing)}: missing; one patient needs --height-m H --mass-kg M "
+                         "--sex female|male (or use --cohort, --percentiles or --sweep)")
+    values = {"height_m": args.height_m, "mass_kg": args.mass_kg, "sex": args.sex,
+              "plantarflexion_deg": args.plantar_deg, "dorsiflexion_deg": args.dorsi_deg,
+              "strength_fraction": args.strength_fraction, "arm_torque_nm": args.arm_torque_nm}
+    return make_patient(values, lambda f: OPTIONS.get(f, "patient"))
+
+
+def _cell_number(text: str, where: str, column: str, valid: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise UsageError(f"{where}, column {column} = {text!r}: expected a number, {valid}") from None
+    if not math.isfinite(v):
+        raise UsageError(f"{where}, column {column} = {text!r}: expected a finite number, {valid}")
+    return v
+
+
+_VALID = {"height_m": f"in [{HEIGHT_RANGE_M[0]:g}, {HEIGHT_RANGE_M[1]:g}] m",
+          "mass_kg": f"in [{MASS_RANGE_KG[0]:g}, {MASS_RANGE_KG[1]:g}] kg",
+          "plantar_deg": f"in ({ANKLE_RANGE_DEG[0]:g}, {ANKLE_RANGE_DEG[1]:g}) deg",
+          "dorsi_deg": f"in ({ANKLE_RANGE_DEG[0]:g}, {ANKLE_RANGE_DEG[1]:g}) deg",
+          "strength_fraction": "in (0, 1]"}
+
+
+def read_cohort(path, option: str = "--cohort") -> list[tuple[str, Patient]]:
+    """(id, Patient) per row of a cohort CSV; UsageError naming the row, column and what is valid."""
+    path = Path(path)
+    head = f"{option} = {str(path)!r}"
+    if path.is_dir():
+        raise UsageError(f"{head}: is a directory; expected a CSV file")
+    try:
+        text = path.read_text(encoding="utf-8-sig")
+    except FileNotFoundError:
+        raise UsageError(f"{head}: not found; expected a CSV file") from None
+    except UnicodeDecodeError:
+        raise UsageError(f"{head}: not UTF-8 text; expected a CSV file") from None
+    except OSError as exc:
+        raise UsageError(f"{head}: cannot be read ({exc.strerror or type(exc).__name__}); expected a CSV file") from None
+    reader = csv.DictReader(io.StringIO(text))
+    header = [h.strip() for h in (reader.fieldnames or [])]
+    expected = (f"expected columns {', '.join(REQUIRED_COLUMNS)} and optionally "
+                f"{', '.join(c for c in COLUMNS if c not in REQUIRED_COLUMNS)}")
+    missing = [c for c in REQUIRED_COLUMNS if c not in header]
+    unknown = [c for c in header if c not in COLUMNS]
+    if missing or unknown:
+        what = "; ".join(([f"missing column(s) {', '.join(missing)}"] if missing else [])
+                         + ([f"unknown column(s) {', '.join(repr(u) for u in unknown)}"] if unknown else []))
+        raise UsageError(f"{head}: {what}; {expected}")
+    if len(set(header)) != len(header):
+        raise UsageError(f"{head}: a column repeats in the header {header}; {expected}")
+    reader.fieldnames = header
+    out, seen = [], set()
+    for i, row in enumerate(reader, start=2):  # line 1 is the header
+        if len(out) >= MAX_COHORT_ROWS:
+            raise UsageError(f"{head}: more than {MAX_COHORT_ROWS} rows; expected at most {MAX_COHORT_ROWS}")
+        if None in row:
+            raise UsageError(f"{head}: row {i} has {len(header) + len(row[None])} values; expected {len(header)}, "
+                             f"one per column")
+        if all((v or "").strip() == "" for v in row.values()):
+            continue
+        where = f"{head}: row {i}"
+        pid = (row.get("id") or "").strip()
+        if not pid:
+            raise UsageError(f"{where}, column id = '': expected a non-empty identifier")
+        if pid in seen:
+            raise UsageError(f"{where}, column id = {pid!r}: repeats an earlier row; expected unique ids")
+        seen.add(pid)
+        sex = (row.get("sex") or "").strip().lower()
+        if sex not in SEXES:
+            raise UsageError(f"{where}, column sex = {row.get('sex')!r}: expected one of {', '.join(SEXES)}")
+        values = {"sex": sex}
+        for column, fld in COLUMNS.items():
+            if fld is None or fld == "sex":
+                continue
+            cell = (row.get(column) or "").strip()
+            if cell == "":
+                if column in REQUIRED_COLUMNS:
+                    raise UsageError(f"{where}, column {column} = '': expected a number, {_VALID[column]}")
+                continue
+            values[fld] = _cell_number(cell, where, column, _VALID[column])
+        out.append((pid, make_patient(values, lambda f, w=where: f"{w}, column {FIELD_COLUMNS.get(f, f)}")))
+    if not out:
+        raise UsageError(f"{head}: no patients; expected a header and at least one row")
+    return out
+
+
+def percentile_cohort() -> list[tuple[str, Patient]]:
+    """The NHANES percentile patients: the same percentile of height and of mass, per sex."""
+    t = percentile_table()
+    out = []
+    for sex in SEXES:
+        for pct in sorted({k[2] for k in t if k[1] == sex}):
+            out.append((f"{sex}-p{pct}", Patient(height_m=t[("height_m", sex, pct)].value,
+                                                 mass_kg=t[("mass_kg", sex, pct)].value, sex=sex)))
+    return out

@@ -1,0 +1,130 @@
+"""The population sweep, `ankle-design patients --sweep`: a device checked over heights x
+masses per sex (and with ``--redesign`` each patient's own device), as heat maps of the
+hand-torque margin, the smallest factor of safety and the verdict."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from formulation.design import Design
+from formulation.patient import (SEXES, LoadModel, Patient, check_device, percentile_table)
+
+from .cohort import redesign_solver
+from .rows import CHECK_POINTS, device_text, redesign, write_rows_csv
+
+DEFAULT_HEIGHTS_M = (1.45, 2.00)
+DEFAULT_MASSES_KG = (40.0, 150.0)
+
+
+def sweep(design: Design, model: LoadModel, heights_m, masses_kg, base: dict, mounting: str,
+          points: int = CHECK_POINTS, solver=None, safety_fraction: float = 0.9) -> dict:
+    """{sex: {"torque_margin", "min_factor_of_safety", "verdict" (codes): 2-D arrays [mass, height]}}.
+    With ``solver`` (an IPOPT solver, :func:`_solver`) also the device designed for each
+    patient of the grid (:func:`redesign`, warm-started from its neighbour along the grid):
+    its peak hand torque ("redesign_hand_torque_nm") and rocker length ("redesign_rocker_mm"),
+    NaN where no verified design was found ("redesign_failed" counts them)."""
+    out = {}
+    for sex in SEXES:
+        shape = (len(masses_kg), len(heights_m))
+        margin, fos, code = np.empty(shape), np.empty(shape), np.empty(shape, dtype=int)
+        hand, rocker = np.full(shape, np.nan), np.full(shape, np.nan)
+        warm = None
+        for i, m in enumerate(masses_kg):
+            for j, h in enumerate(heights_m):
+                patient = Patient(height_m=float(h), mass_kg=float(m), sex=sex, **base)
+                c = check_device(patient, design, model, mounting, points)
+                margin[i, j], fos[i, j] = c.torque_margin, c.min_factor_of_safety
+                code[i, j] = verdict_code(c.verdict)
+                if solver is not None:
+                    rd = redesign(patient, solver, model, safety_fraction, design, mounting, warm)
+                    if rd["success"] and rd["hand_torque_nm"] is not None:
+                        hand[i, j], rocker[i, j] = rd["hand_torque_nm"], rd["lengths_mm"][3]
+                        warm = rd["_result"]
+        out[sex] = {"torque_margin": margin, "min_factor_of_safety": fos, "verdict": code}
+        if solver is not None:
+            out[sex] |= {"redesign_hand_torque_nm": hand, "redesign_rocker_mm": rocker}
+    return out
+
+
+CRITERIA = ("range", "torque", "stress", "fit")
+VERDICT_LABELS = ("pass", *(f"fail: {c}" for c in CRITERIA), "fail: several")
+
+
+def verdict_code(v: dict) -> int:
+    failed = [k for k in CRITERIA if v[k] == "fail"]
+    if not failed:
+        return 0
+    return len(CRITERIA) + 1 if len(failed) > 1 else 1 + CRITERIA.index(failed[0])
+
+
+def plot_heat_maps(heights_m, masses_kg, grids: dict, quantity: str, stem, *, title: str, dpi: int = 150,
+                   nhanes: bool = True) -> list[Path]:
+    """One panel per sex of ``grids[sex][quantity]`` over height x mass; png + pdf."""
+    from matplotlib.colors import BoundaryNorm, ListedColormap
+
+    from ..figures import _figure, save_figure
+
+    fig = _figure(9.0, 3.8)
+    axes = fig.subplots(1, len(grids), sharey=True)
+    dh, dm = (heights_m[-1] - heights_m[0]) / (len(heights_m) - 1), (masses_kg[-1] - masses_kg[0]) / (len(masses_kg) - 1)
+    ext = [heights_m[0] - dh / 2, heights_m[-1] + dh / 2, masses_kg[0] - dm / 2, masses_kg[-1] + dm / 2]
+    if quantity == "verdict":
+        cmap = ListedColormap(["tab:green", "tab:orange", "tab:red", "tab:purple", "tab:brown", "0.3"])
+        norm = BoundaryNorm(np.arange(-0.5, len(VERDICT_LABELS)), cmap.N)
+    else:
+        cmap, norm = "viridis", None
+    t = percentile_table() if nhanes else {}
+    for ax, (sex, g) in zip(np.atleast_1d(axes), grids.items()):
+        im = ax.imshow(g[quantity], origin="lower", aspect="auto", extent=ext, cmap=cmap, norm=norm,
+                       interpolation="nearest")
+        if t:
+            for pct in (5, 50, 95):
+                ax.plot(t[("height_m", sex, pct)].value, t[("mass_kg", sex, pct)].value, "w^", ms=6, mec="k",
+                        label="NHANES 5th/50th/95th" if pct == 5 else None)
+        ax.set_title(sex)
+        if t:
+            ax.legend(loc="upper left", fontsize="small")
+        ax.set_xlabel("height (m)")
+        if quantity != "verdict":
+            fig.colorbar(im, ax=ax)
+    np.atleast_1d(axes)[0].set_ylabel("body mass (kg)")
+    if quantity == "verdict":
+        cb = fig.colorbar(im, ax=list(np.atleast_1d(axes)), ticks=range(len(VERDICT_LABELS)))
+        cb.ax.set_yticklabels(VERDICT_LABELS)
+    fig.suptitle(title)
+    return save_figure(fig, stem, dpi=dpi)
+
+
+SWEEP_TITLES = {"torque_margin": "hand-torque margin (available / needed)",
+                "min_factor_of_safety": "smallest factor of safety of the links",
+                "verdict": "verdict"}
+REDESIGN_TITLES = {"redesign_hand_torque_nm": "each patient's own device: peak hand torque (N m)",
+                   "redesign_rocker_mm": "each patient's own device: rocker r4 (mm)"}
+
+
+def write_sweep(out: Path, design: Design, model: LoadModel, args, dpi: int = 150) -> dict:
+    heights = np.linspace(*args.heights_m, args.grid)
+    masses = np.linspace(*args.masses_kg, args.grid)
+    base = {"plantarflexion_deg": args.plantar_deg, "dorsiflexion_deg": args.dorsi_deg,
+            "strength_fraction": args.strength_fraction, "arm_torque_nm": args.arm_torque_nm}
+    solver = redesign_solver(args.solver, args.points, args.bounds_mm) if args.redesign else None
+    grids = sweep(design, model, heights, masses, base, args.mounting, solver=solver,
+                  safety_fraction=args.safety_fraction)
+    rows = []
+    for sex, g in grids.items():
+        for i, m in enumerate(masses):
+            for j, h in enumerate(heights):
+                row = {"sex": sex, "height_m": h, "mass_kg": m, "torque_margin": g["torque_margin"][i, j],
+                       "min_factor_of_safety": g["min_factor_of_safety"][i, j],
+                       "verdict": VERDICT_LABELS[g["verdict"][i, j]]}
+                for q in REDESIGN_TITLES:
+                    if q in g:  # an empty cell (no verified design) stays empty in the CSV
+                        row[q] = None if np.isnan(g[q][i, j]) else float(g[q][i, j])
+                rows.append(row)
+    paths = [write_rows_csv(out / "sweep.csv", rows, rows[0].keys())]
+    titles = {**SWEEP_TITLES, **(REDESIGN_TITLES if solver is not None else {})}
+    for q, title in titles.items():
+        prefix = "" if q in REDESIGN_TITLES else f"{device_text(design)}: "
+        paths += plot_heat_maps(heights, masses, grids, q, out / f"sweep_{q}", title=prefix + title, dpi=dpi)
+    return {"paths": paths, "grids": grids, "heights_m": heights, "masses_kg": masses}
