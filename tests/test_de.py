@@ -74,7 +74,7 @@ def test_paper_population_is_exactly_50():
 @pytest.fixture(scope="module")
 def paper_runs():
     config = ProblemConfig(objective="paper", points=72)
-    return {reading: [de.solve_paper_de(reading, config, seed=s) for s in (0, 1)] for reading in de.PAPER_READINGS}
+    return {reading: [de.solve_paper_de(reading, config, seed=s) for s in (0, 1)] for reading in pm.PAPER_READINGS}
 
 
 def test_paper_readings_find_what_the_docstring_says(paper_runs):

@@ -14,11 +14,8 @@ The equations they evaluate live in :mod:`formulation`: the population kernel in
 """
 from .common import NAN_VIOLATION
 from .constrained import DE_GROUPS, RANGE_BAND, DEConstraints, DEObjective, solve_de
-from .paper import PAPER_POPULATION, PAPER_READINGS, SectionDEResult, paper_terms, solve_paper_de, solve_paper_section_de
+from .paper import PAPER_POPULATION, SectionDEResult, solve_paper_de, solve_paper_section_de
 from .polish import polish_slsqp
 
-# PAPER_READINGS (the values of solve_paper_de's ``reading``) and paper_terms (the terms it
-# reports in ``extra["terms"]``) are the paper's DE's interface as well as the model's.
-__all__ = ["DE_GROUPS", "NAN_VIOLATION", "PAPER_POPULATION", "PAPER_READINGS", "RANGE_BAND", "DEConstraints",
-           "DEObjective", "SectionDEResult", "paper_terms", "polish_slsqp", "solve_de", "solve_paper_de",
-           "solve_paper_section_de"]
+__all__ = ["DE_GROUPS", "NAN_VIOLATION", "PAPER_POPULATION", "RANGE_BAND", "DEConstraints", "DEObjective",
+           "SectionDEResult", "polish_slsqp", "solve_de", "solve_paper_de", "solve_paper_section_de"]

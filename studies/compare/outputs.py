@@ -28,7 +28,7 @@ def paper_reading_rows(records: Sequence[dict], config: CompareConfig) -> list[d
     with its seeds, pseudo-objective and terms, and whether it meets our constraints; first
     the paper's own design under both readings. Deterministic (no I/O)."""
     from formulation.cycle import crank_grid
-    from solvers.de import PAPER_READINGS, paper_terms
+    from formulation.paper_model import PAPER_READINGS, paper_terms
     from solvers.verify import verify
 
     problem = config.problem("paper")
