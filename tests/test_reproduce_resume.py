@@ -14,9 +14,10 @@ from pathlib import Path
 
 import pytest
 
-from studies import cli, reproduce
+from studies import cli, reproduce, section_records
 from studies.atomic import PARTIAL_MARK, remove_partial_files, write_text
 from studies.config import ReproduceConfig
+from studies.engine import load_record
 from studies.provenance import code_version, file_digest
 
 QUICK = ["reproduce", "--quick", "--no-progress", "--no-pdf"]
@@ -51,7 +52,7 @@ def whole(path: Path) -> bool:
 
 def records(out: Path) -> dict:
     found = {}
-    for path in (out / reproduce.RECORDS_DIR).glob("*.json"):
+    for path in (out / section_records.RECORDS_DIR).glob("*.json"):
         found[path.stem] = path.read_bytes()
     return found
 
@@ -124,13 +125,13 @@ def finished(tmp_path, quick_run):
     out = tmp_path / "results"
     shutil.copytree(clean, out)
     config = ReproduceConfig(out_dir=str(out), quick=True)
-    record = reproduce.load_record(reproduce.record_path(out, "prototype"))
+    record = load_record(section_records.record_path(out, "prototype"))
     return out, config, record
 
 
 def test_a_finished_section_with_the_same_settings_and_code_is_reusable(finished):
     out, config, record = finished
-    assert reproduce.reusable(record, reproduce.config_key(config), code_version(), out) is None
+    assert section_records.reusable(record, section_records.config_key(config), code_version(), out) is None
     assert record["resume"]["outputs"]["tables/table2.tex"] == file_digest(out / "tables" / "table2.tex")
 
 
@@ -138,10 +139,10 @@ def test_where_the_output_goes_and_the_pdf_do_not_change_the_key(finished):
     out, config, _ = finished
     import dataclasses
 
-    key = reproduce.config_key(config)
-    assert reproduce.config_key(dataclasses.replace(config, out_dir="elsewhere", compile_pdf=False)) == key
-    assert reproduce.config_key(dataclasses.replace(config, quick=False)) != key
-    assert reproduce.config_key(dataclasses.replace(config, quick_points=73)) != key
+    key = section_records.config_key(config)
+    assert section_records.config_key(dataclasses.replace(config, out_dir="elsewhere", compile_pdf=False)) == key
+    assert section_records.config_key(dataclasses.replace(config, quick=False)) != key
+    assert section_records.config_key(dataclasses.replace(config, quick_points=73)) != key
 
 
 @pytest.mark.parametrize("change, reason", [
@@ -155,7 +156,7 @@ def test_where_the_output_goes_and_the_pdf_do_not_change_the_key(finished):
 ])
 def test_anything_else_runs_the_section_again(finished, change, reason):
     out, config, record = finished
-    key, code = reproduce.config_key(config), code_version()
+    key, code = section_records.config_key(config), code_version()
     if change == "settings":
         key = "0" * 16
     elif change == "code":
@@ -170,14 +171,14 @@ def test_anything_else_runs_the_section_again(finished, change, reason):
         del record["resume"]["outputs"]
     elif change == "no record":
         record = None
-    assert reproduce.reusable(record, key, code, out) == reason
+    assert section_records.reusable(record, key, code, out) == reason
 
 
 def test_a_corrupt_record_is_no_record(finished):
     out, _, _ = finished
-    path = reproduce.record_path(out, "prototype")
+    path = section_records.record_path(out, "prototype")
     path.write_text(path.read_text()[:100])  # what a non-atomic writer killed part-way leaves
-    assert reproduce.load_record(path) is None
+    assert load_record(path) is None
 
 
 def test_rerun_reuses_then_reruns_an_edited_section_and_fresh_runs_all(finished, capsys):
