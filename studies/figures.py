@@ -332,3 +332,37 @@ def plot_designs(designs: Mapping[str, Sequence[float]], stem, *, dpi: int = 150
         _mechanism_panel(ax, xlim, ylim)
     _link_legend(fig)
     return save_figure(fig, stem, dpi)
+
+
+def plot_objective_vs_time(panels: Sequence[tuple[str, Sequence[tuple]]], stem, *,
+                           ylabel: str = "(objective − reference) / |reference|", dpi: int = 150) -> list[Path]:
+    """Objective against wall time, panels side by side (solvers compared on one problem per
+    panel). ``panels``: (title, series), each series (label, marker, colour, wall times in s,
+    objectives relative to a reference, (f − f_ref) / |f_ref|, verified as 0/1); a design
+    not verified feasible is drawn hollow. Time on a log axis, the relative objective on a
+    symlog axis (linear within 1e-7, so zero, the reference, shows)."""
+    from matplotlib.ticker import NullFormatter
+
+    fig = _figure(3.2 * len(panels), 3.2)
+    axes = np.atleast_1d(fig.subplots(1, len(panels), squeeze=False)).ravel()
+    for ax, (title, series) in zip(axes, panels):
+        for label, marker, colour, t, rel, ok in series:
+            t, rel, ok = (np.asarray(v, dtype=float) for v in (t, rel, ok))
+            if np.any(ok > 0):
+                ax.scatter(t[ok > 0], rel[ok > 0], marker=marker, color=colour, label=label, s=22)
+            if np.any(ok == 0):
+                ax.scatter(t[ok == 0], rel[ok == 0], marker=marker, s=22, facecolors="none",
+                           edgecolors=colour, label=f"{label} (not verified)")
+        ax.set_xscale("log")
+        # only the decades are labelled: the minor ticks' labels (2x10^-2, 3x10^-2, ...)
+        # ran into each other over a span of less than one decade
+        ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.set_yscale("symlog", linthresh=1e-7)
+        ax.axhline(0.0, color="0.4", lw=0.6)
+        ax.margins(y=0.12)
+        ax.set_xlabel("wall time per seed (s)")
+        ax.set_ylabel(ylabel if ax is axes[0] else "")
+        ax.set_title(title, fontsize=8)
+        ax.grid(True, lw=0.4, alpha=0.5)
+        ax.legend(fontsize=6)
+    return save_figure(fig, stem, dpi)

@@ -131,50 +131,38 @@ TABLE_NOTES = (
 )
 
 
-def objective_time_figure(records, config, stem, dpi=150):
-    """Each solver's objective, relative to IPOPT's best, against its wall time per seed: one
-    panel per objective, hollow markers for designs not verified feasible; ``<stem>.png/.pdf``."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-    from matplotlib.ticker import NullFormatter
+#: The objective-against-time figure's marker per solver.
+TIME_MARKERS = {SOLVER_IPOPT: "o", SOLVER_EXCHANGE: "D", SOLVER_BAND: "s", SOLVER_DE: "^", "de-paper-printed": "X",
+                "de-paper-intended": "P"}
 
-    objs = list(config.objectives)
-    fig = Figure(figsize=(3.2 * len(objs), 3.2), layout="constrained")
-    FigureCanvasAgg(fig)
-    axes = np.atleast_1d(fig.subplots(1, len(objs), squeeze=False)).ravel()
-    markers = {SOLVER_IPOPT: "o", SOLVER_EXCHANGE: "D", SOLVER_BAND: "s", SOLVER_DE: "^", "de-paper-printed": "X",
-               "de-paper-intended": "P"}
-    for ax, objective in zip(axes, objs):
+
+def objective_time_panels(records: Sequence[dict], config: CompareConfig) -> list[tuple[str, list[tuple]]]:
+    """The objective-against-time figure's panels, one per objective: its title (with IPOPT's
+    best verified objective, the reference) and per solver (label, marker, colour, wall times,
+    objectives relative to the reference, verified). Pure."""
+    panels = []
+    for objective in config.objectives:
         mine = [r for r in records if r["status"] == "ok" and r["case"]["objective"] == objective
                 and r["result"]["fun"] is not None]
         ref = [r["result"]["fun"] for r in mine if r["case"]["solver"] == SOLVER_IPOPT and r["result"]["success"]]
         f_ref = min(ref) if ref else 1.0
+        series = []
         for k, solver in enumerate(SOLVER_ORDER):
             pts = [(r["result"]["wall_time_s"], r["result"]["fun"], r["result"]["success"])
                    for r in mine if r["case"]["solver"] == solver]
             if not pts:
                 continue
             t, f, s = (np.array(v, dtype=float) for v in zip(*pts))
-            rel = (f - f_ref) / abs(f_ref)
-            colour = f"C{k}"
-            if np.any(s > 0):
-                ax.scatter(t[s > 0], rel[s > 0], marker=markers[solver], color=colour, label=solver, s=22)
-            if np.any(s == 0):
-                ax.scatter(t[s == 0], rel[s == 0], marker=markers[solver], s=22, facecolors="none",
-                           edgecolors=colour, label=f"{solver} (not verified)")
-        ax.set_xscale("log")
-        # only the decades are labelled: the minor ticks' labels (2x10^-2, 3x10^-2, ...)
-        # ran into each other over a span of less than one decade
-        ax.xaxis.set_minor_formatter(NullFormatter())
-        ax.set_yscale("symlog", linthresh=1e-7)
-        ax.axhline(0.0, color="0.4", lw=0.6)
-        ax.margins(y=0.12)
-        ax.set_xlabel("wall time per seed (s)")
-        ax.set_ylabel("(objective − IPOPT best) / |IPOPT best|" if ax is axes[0] else "")
-        ax.set_title(f"{objective} (IPOPT best {f_ref:.6g} {UNITS[objective]})", fontsize=8)
-        ax.grid(True, lw=0.4, alpha=0.5)
-        ax.legend(fontsize=6)
-    return figures.save_figure(fig, stem, dpi)
+            series.append((solver, TIME_MARKERS[solver], f"C{k}", t, (f - f_ref) / abs(f_ref), s))
+        panels.append((f"{objective} (IPOPT best {f_ref:.6g} {UNITS[objective]})", series))
+    return panels
+
+
+def objective_time_figure(records, config, stem, dpi=150):
+    """Each solver's objective, relative to IPOPT's best, against its wall time per seed
+    (:func:`studies.figures.plot_objective_vs_time`); ``<stem>.png/.pdf``."""
+    return figures.plot_objective_vs_time(objective_time_panels(records, config), stem,
+                                          ylabel="(objective − IPOPT best) / |IPOPT best|", dpi=dpi)
 
 
 SAME_DESIGN_MM = 1.0  # DE's best within this of IPOPT's shares IPOPT's panel in the figure
