@@ -203,3 +203,23 @@ def test_redesigned_blocks_are_the_same_in_this_process_and_on_a_pool(tmp_path):
     assert _comparable(tmp_path / "pool", config) == _comparable(tmp_path / "here", config)
     redesigned = [r["redesign"] for r in here.rows()]
     assert len(redesigned) == 4 and all(rd["success"] for rd in redesigned)
+
+
+def test_the_sweep_runs_one_block_per_grid_row_and_a_rerun_reuses_them(tmp_path, capsys):
+    out = tmp_path / "s"
+    argv = ["patients", "--sweep", "--grid", "3", "--out", str(out), "--jobs", "1", "--no-progress"]
+    assert main(argv) == 0
+    records = sorted((out / "records").glob("*.json"))
+    assert len(records) == 2 * 3  # two sexes x three masses, each row of three heights one block
+    first = (out / "sweep.csv").read_text()
+    stamps = [p.stat().st_mtime_ns for p in records]
+    assert main(argv) == 0
+    capsys.readouterr()
+    assert [p.stat().st_mtime_ns for p in records] == stamps  # reused, not rewritten
+    assert (out / "sweep.csv").read_text() == first
+    rows = list(csv.DictReader(io.StringIO(first)))
+    # each cell is the one-patient check of the patient at that height and mass
+    cell = next(r for r in rows if r["sex"] == "male" and float(r["height_m"]) == 2.0 and float(r["mass_kg"]) == 150)
+    one = check_device(Patient(height_m=2.0, mass_kg=150.0, sex="male"), None, LoadModel(), "window_centre",
+                       CHECK_POINTS)
+    assert float(cell["torque_margin"]) == pytest.approx(one.torque_margin, rel=1e-12)

@@ -69,6 +69,7 @@ class CohortStudyConfig:
     bounds_mm: tuple = (50.0, 300.0)
     solver: str = "sqp"
     block_size: int = BLOCK_SIZE
+    check_points: int = CHECK_POINTS
     jobs: int | None = 1
     scheduler: str | None = None
 
@@ -142,7 +143,7 @@ def solve_case(case: PatientBlock, config: CohortStudyConfig, cache: dict) -> di
     rows, warm = [], None
     for pid, patient in case.patients:
         row = {"id": pid, **check_summary(check_device(patient, design, config.model, config.mounting,
-                                                       CHECK_POINTS))}
+                                                       config.check_points))}
         if solver is not None:
             rd = redesign(patient, solver, config.model, config.safety_fraction, design, config.mounting, warm)
             warm = rd["_result"] if rd["success"] else warm

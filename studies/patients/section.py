@@ -39,7 +39,8 @@ def reproduce_section(ctx) -> None:
               {k: v for k, v in TEX_FORMATS.items() if k in dict(TEX_COLUMNS)})
     grid = 5 if ctx.config.quick else 12
     heights, masses = np.linspace(*DEFAULT_HEIGHTS_M, grid), np.linspace(*DEFAULT_MASSES_KG, grid)
-    grids = sweep(design, model, heights, masses, {}, "window_centre", points=720 if ctx.config.quick else CHECK_POINTS)
+    grids = sweep(design, model, heights, masses, {}, "window_centre", ctx.data_path("patients_sweep"),
+                  points=720 if ctx.config.quick else CHECK_POINTS, design_mm=ctx.config.design.lengths.as_mm())
     ctx.figure("patients_torque_margin",
                f"Hand-torque margin (available arm torque / peak hand torque through the 11:33 chain) of the "
                f"device {device_text(design)} over heights {DEFAULT_HEIGHTS_M[0]:g}-{DEFAULT_HEIGHTS_M[1]:g} m "

@@ -1,6 +1,7 @@
 """The population sweep, `ankle-design patients --sweep`: a device checked over heights x
 masses per sex (and with ``--redesign`` each patient's own device), as heat maps of the
-hand-torque margin, the smallest factor of safety and the verdict."""
+hand-torque margin, the smallest factor of safety and the verdict. The grid's patients run as
+a cohort on the study engine (:mod:`studies.patients.cohort`), one block per grid row."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -8,42 +9,54 @@ from pathlib import Path
 import numpy as np
 
 from formulation.design import Design
-from formulation.patient import (SEXES, LoadModel, Patient, check_device, percentile_table)
+from formulation.patient import SEXES, LoadModel, Patient, percentile_table
 
-from .cohort import redesign_solver
-from .rows import CHECK_POINTS, device_text, redesign, write_rows_csv
+from .cohort import CohortStudyConfig
+from .cohort import run as cohort_run
+from .rows import CHECK_POINTS, REDESIGN_BOUNDS_MM, device_text, write_rows_csv
 
 DEFAULT_HEIGHTS_M = (1.45, 2.00)
 DEFAULT_MASSES_KG = (40.0, 150.0)
 
 
-def sweep(design: Design, model: LoadModel, heights_m, masses_kg, base: dict, mounting: str,
-          points: int = CHECK_POINTS, solver=None, safety_fraction: float = 0.9) -> dict:
-    """{sex: {"torque_margin", "min_factor_of_safety", "verdict" (codes): 2-D arrays [mass, height]}}.
-    With ``solver`` (an IPOPT solver, :func:`_solver`) also the device designed for each
-    patient of the grid (:func:`redesign`, warm-started from its neighbour along the grid):
-    its peak hand torque ("redesign_hand_torque_nm") and rocker length ("redesign_rocker_mm"),
-    NaN where no verified design was found ("redesign_failed" counts them)."""
-    out = {}
-    for sex in SEXES:
-        shape = (len(masses_kg), len(heights_m))
-        margin, fos, code = np.empty(shape), np.empty(shape), np.empty(shape, dtype=int)
-        hand, rocker = np.full(shape, np.nan), np.full(shape, np.nan)
-        warm = None
-        for i, m in enumerate(masses_kg):
-            for j, h in enumerate(heights_m):
-                patient = Patient(height_m=float(h), mass_kg=float(m), sex=sex, **base)
-                c = check_device(patient, design, model, mounting, points)
-                margin[i, j], fos[i, j] = c.torque_margin, c.min_factor_of_safety
-                code[i, j] = verdict_code(c.verdict)
-                if solver is not None:
-                    rd = redesign(patient, solver, model, safety_fraction, design, mounting, warm)
-                    if rd["success"] and rd["hand_torque_nm"] is not None:
-                        hand[i, j], rocker[i, j] = rd["hand_torque_nm"], rd["lengths_mm"][3]
-                        warm = rd["_result"]
-        out[sex] = {"torque_margin": margin, "min_factor_of_safety": fos, "verdict": code}
-        if solver is not None:
-            out[sex] |= {"redesign_hand_torque_nm": hand, "redesign_rocker_mm": rocker}
+def grid_patients(heights_m, masses_kg, base: dict) -> tuple:
+    """The sweep's patients, ``(id, Patient)``, per sex, mass and height in that order (a grid
+    row, one mass at every height, is consecutive)."""
+    return tuple((f"{sex}-m{i:03d}-h{j:03d}", Patient(height_m=float(h), mass_kg=float(m), sex=sex, **base))
+                 for sex in SEXES for i, m in enumerate(masses_kg) for j, h in enumerate(heights_m))
+
+
+def sweep(design: Design, model: LoadModel, heights_m, masses_kg, base: dict, mounting: str, out_dir,
+          points: int = CHECK_POINTS, redesign: bool = False, solver: str = "sqp", nlp_points: int = 360,
+          bounds_mm=REDESIGN_BOUNDS_MM, safety_fraction: float = 0.9, design_mm=None, jobs: int | None = 1,
+          scheduler: str | None = None, progress: bool = False) -> dict:
+    """{sex: {"torque_margin", "min_factor_of_safety", "verdict" (codes): 2-D arrays [mass, height]}},
+    the grid's patients run as a cohort on the engine (records under ``out_dir/records``, one
+    block per grid row: a rerun resumes). With ``redesign`` also the device designed for each
+    patient (:func:`studies.patients.rows.redesign`, warm-started from its neighbour along the
+    row): its peak hand torque ("redesign_hand_torque_nm") and rocker length
+    ("redesign_rocker_mm"), NaN where no verified design was found."""
+    config = CohortStudyConfig(patients=grid_patients(heights_m, masses_kg, base),
+                               design_mm=tuple(design.lengths.as_mm()) if design_mm is None else tuple(design_mm),
+                               model=model, mounting=mounting, redesign=redesign, safety_fraction=safety_fraction,
+                               points=nlp_points, bounds_mm=tuple(bounds_mm), solver=solver,
+                               block_size=len(heights_m), check_points=points, jobs=jobs, scheduler=scheduler)
+    run = cohort_run(config, out_dir, progress=progress)
+    if run.errors:
+        raise RuntimeError(f"sweep blocks raised: {', '.join(run.errors)} (tracebacks in {Path(out_dir) / 'records'})")
+    shape = (len(masses_kg), len(heights_m))
+    out = {sex: {"torque_margin": np.empty(shape), "min_factor_of_safety": np.empty(shape),
+                 "verdict": np.empty(shape, dtype=int)} | ({"redesign_hand_torque_nm": np.full(shape, np.nan),
+                                                            "redesign_rocker_mm": np.full(shape, np.nan)}
+                                                           if redesign else {}) for sex in SEXES}
+    for row in run.rows():
+        sex, mi, hj = row["id"].split("-")
+        g, ij = out[sex], (int(mi[1:]), int(hj[1:]))
+        g["torque_margin"][ij], g["min_factor_of_safety"][ij] = row["torque_margin"], row["min_factor_of_safety"]
+        g["verdict"][ij] = verdict_code(row["verdict"])
+        rd = row.get("redesign")
+        if rd and rd["success"] and rd["hand_torque_nm"] is not None:
+            g["redesign_hand_torque_nm"][ij], g["redesign_rocker_mm"][ij] = rd["hand_torque_nm"], rd["lengths_mm"][3]
     return out
 
 
@@ -108,9 +121,10 @@ def write_sweep(out: Path, design: Design, model: LoadModel, args, dpi: int = 15
     masses = np.linspace(*args.masses_kg, args.grid)
     base = {"plantarflexion_deg": args.plantar_deg, "dorsiflexion_deg": args.dorsi_deg,
             "strength_fraction": args.strength_fraction, "arm_torque_nm": args.arm_torque_nm}
-    solver = redesign_solver(args.solver, args.points, args.bounds_mm) if args.redesign else None
-    grids = sweep(design, model, heights, masses, base, args.mounting, solver=solver,
-                  safety_fraction=args.safety_fraction)
+    grids = sweep(design, model, heights, masses, base, args.mounting, out, redesign=bool(args.redesign),
+                  solver=args.solver, nlp_points=args.points, bounds_mm=args.bounds_mm,
+                  safety_fraction=args.safety_fraction, design_mm=args.design, jobs=args.jobs,
+                  scheduler=args.scheduler, progress=not args.no_progress)
     rows = []
     for sex, g in grids.items():
         for i, m in enumerate(masses):
@@ -123,7 +137,7 @@ def write_sweep(out: Path, design: Design, model: LoadModel, args, dpi: int = 15
                         row[q] = None if np.isnan(g[q][i, j]) else float(g[q][i, j])
                 rows.append(row)
     paths = [write_rows_csv(out / "sweep.csv", rows, rows[0].keys())]
-    titles = {**SWEEP_TITLES, **(REDESIGN_TITLES if solver is not None else {})}
+    titles = {**SWEEP_TITLES, **(REDESIGN_TITLES if args.redesign else {})}
     for q, title in titles.items():
         prefix = "" if q in REDESIGN_TITLES else f"{device_text(design)}: "
         paths += plot_heat_maps(heights, masses, grids, q, out / f"sweep_{q}", title=prefix + title, dpi=dpi)
