@@ -35,8 +35,8 @@ from formulation.problem import ProblemConfig
 from .. import engine
 from ..atomic import atomic_path
 from ..latex import write_table
-from .rows import (CHECK_POINTS, CSV_COLUMNS, REDESIGN_COLUMNS, check_summary, flat_row, redesign,
-                           write_table_tex)
+from .rows import (CHECK_POINTS, CSV_COLUMNS, PAPER_LENGTHS_MM, REDESIGN_BOUNDS_MM, REDESIGN_COLUMNS, check_summary,
+                   flat_row, redesign, write_table_tex)
 from ..report import jsonable
 
 BLOCK_SIZE = 50  # patients per case (a record): a killed run loses at most one block per worker
@@ -60,13 +60,13 @@ class CohortStudyConfig:
     ``safety_fraction``, lengths in ``bounds_mm``, ``points`` crank angles, ``solver``)."""
 
     patients: tuple = ()
-    design_mm: tuple = (280.0, 104.0, 235.0, 164.0)
+    design_mm: tuple = PAPER_LENGTHS_MM
     model: LoadModel = field(default_factory=LoadModel)
     mounting: str = "window_centre"
     redesign: bool = False
     safety_fraction: float = 0.9
     points: int = 360
-    bounds_mm: tuple = (50.0, 300.0)
+    bounds_mm: tuple = REDESIGN_BOUNDS_MM
     solver: str = "sqp"
     block_size: int = BLOCK_SIZE
     check_points: int = CHECK_POINTS

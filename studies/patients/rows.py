@@ -24,7 +24,7 @@ from formulation.patient import LoadModel, Patient, PatientCheck, check_device, 
 
 from ..atomic import write_text
 
-PAPER_LENGTHS_MM = tuple(LinkLengths.paper().as_mm())
+PAPER_LENGTHS_MM = tuple(float(v) for v in LinkLengths.paper().as_mm())
 CHECK_POINTS = 3600  # crank angles of the check (0.1 deg)
 REDESIGN_STARTS = 4
 # The paper's box is 100-300 mm; a swing of 0.9 x 35 deg needs a crank shorter than 100 mm
