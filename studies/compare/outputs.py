@@ -188,18 +188,26 @@ def design_panels(summary: dict) -> dict:
     return out
 
 
+def tables(records: Sequence[dict], summary: dict, config: CompareConfig) -> list[tuple]:
+    """The study's LaTeX tables as (name, rows, columns, caption, formats, notes):
+    ``nlp_vs_de`` and, with the paper's readings and objective, ``paper_de``; the command and
+    the reproduce section write these same tables."""
+    specs = [("nlp_vs_de", table_rows(summary), TABLE_COLUMNS, table_caption(config), TABLE_FORMATS, TABLE_NOTES)]
+    if config.paper_readings and "paper" in config.objectives:
+        specs.append(("paper_de", paper_reading_rows(records, config), PAPER_TABLE_COLUMNS,
+                      paper_table_caption(config), PAPER_TABLE_FORMATS, ()))
+    return specs
+
+
 def write_outputs(records, config: CompareConfig, out_dir, dpi: int = 150) -> dict:
-    """CSV, summary.json, the LaTeX table and the figures; returns the summary."""
+    """CSV, summary.json, the LaTeX tables and the figures; returns the summary."""
     out_dir = Path(out_dir)
     summary = aggregate(records, config)
     write_text(out_dir / "cases.csv", csv_text(records, summary))
-    latex.write_table(table_rows(summary), TABLE_COLUMNS, out_dir / "nlp_vs_de.tex", table_caption(config),
-                      "tab:nlp_vs_de", TABLE_FORMATS, notes=TABLE_NOTES)
-    files = ["cases.csv", "nlp_vs_de.tex"]
-    if config.paper_readings and "paper" in config.objectives:
-        latex.write_table(paper_reading_rows(records, config), PAPER_TABLE_COLUMNS, out_dir / "paper_de.tex",
-                          paper_table_caption(config), "tab:paper_de", PAPER_TABLE_FORMATS)
-        files.append("paper_de.tex")
+    specs = tables(records, summary, config)
+    for name, rows, columns, caption, formats, notes in specs:
+        latex.write_table(rows, columns, out_dir / f"{name}.tex", caption, f"tab:{name}", formats, notes=notes)
+    files = ["cases.csv", *(f"{spec[0]}.tex" for spec in specs)]
     figures.plot_designs(design_panels(summary), out_dir / "designs", dpi=dpi)
     objective_time_figure(records, config, out_dir / "objective_vs_time", dpi)
     summary = {"tool": "ankle-design compare", **summary, "config": dataclasses.asdict(config),
@@ -218,11 +226,8 @@ def write_section(ctx, outcome, config: CompareConfig, data_dir: Path) -> None:
     summary = aggregate(records, config)
     ctx.paragraph(f"{scale_note(config).capitalize()}. Findings:")
     ctx.bullets(f + "." for f in summary["findings"])
-    ctx.table("nlp_vs_de", table_rows(summary), TABLE_COLUMNS, table_caption(config), TABLE_FORMATS,
-              notes=TABLE_NOTES)
-    if config.paper_readings:
-        ctx.table("paper_de", paper_reading_rows(records, config), PAPER_TABLE_COLUMNS,
-                  paper_table_caption(config), PAPER_TABLE_FORMATS)
+    for name, rows, columns, caption, formats, notes in tables(records, summary, config):
+        ctx.table(name, rows, columns, caption, formats, notes=notes)
     panels = design_panels(summary)
     ctx.figure("designs", "The paper's design and, for each objective, the best verified design of IPOPT "
                f"(and of DE, drawn apart only when it is more than {SAME_DESIGN_MM:g} mm away), each at its two "
