@@ -177,13 +177,15 @@ def _keep_log(src: Path, dst: Path) -> str | None:
     return None
 
 
-def jsonable(value):
+def jsonable(value, private: bool = True):
     """Plain JSON data: numpy scalars and arrays to Python, tuples to lists, NaN and inf to
-    None (strict JSON has no NaN), Paths to strings."""
+    None (strict JSON has no NaN), Paths to strings. ``private=False`` leaves out the keys
+    that start with an underscore (objects kept beside the data for the caller, such as a
+    solver's result object), at any depth."""
     if isinstance(value, Mapping):
-        return {str(k): jsonable(v) for k, v in value.items()}
+        return {str(k): jsonable(v, private) for k, v in value.items() if private or not str(k).startswith("_")}
     if isinstance(value, (list, tuple, np.ndarray)):
-        return [jsonable(v) for v in (value.tolist() if isinstance(value, np.ndarray) else value)]
+        return [jsonable(v, private) for v in (value.tolist() if isinstance(value, np.ndarray) else value)]
     if isinstance(value, (bool, np.bool_)):
         return bool(value)
     if isinstance(value, (int, np.integer)):

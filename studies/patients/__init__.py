@@ -65,7 +65,7 @@ from .arguments import MAX_BLOCK_SIZE, MAX_GRID, MAX_SETTINGS, add_arguments, ap
 from .cohort import CohortStudyConfig
 from .cohort_file import OPTIONS, make_patient, patient_from_args, percentile_cohort, read_cohort
 from .device import design_cohort_device, write_cohort_device
-from .rows import CHECK_POINTS, COHORT_CAPTION, _jsonable, check_summary, device_text, redesign
+from .rows import CHECK_POINTS, COHORT_CAPTION, public_json, check_summary, device_text, redesign
 from .section import reproduce_section
 from .sweep import write_sweep
 from ..validate import UsageError, check_count, check_range, naming, prepare_out_dir
@@ -242,7 +242,7 @@ def execute(args, prepared: Prepared) -> int:
         failed_redesign = any(not r["redesign"]["success"] for r in rows if "redesign" in r)
         s = {k: v for k, v in rows[0].items() if k != "id"}
         if args.json:
-            print(json.dumps(_jsonable(s)))
+            print(json.dumps(public_json(s)))
         else:
             _print_one(s)
         return 1 if failed_redesign else 0

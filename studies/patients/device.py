@@ -25,7 +25,7 @@ from formulation.problem import ProblemConfig
 
 from ..atomic import write_text
 from ..latex import write_table
-from .rows import _jsonable, write_rows_csv
+from .rows import public_json, write_rows_csv
 
 COHORT_STARTS = 4
 CHECK_POINTS = 3600
@@ -117,4 +117,4 @@ def write_cohort_device(out: Path, device: dict, name: str = "cohort_device") ->
                "window holds the swing and whose arm turns it.")
     return [write_rows_csv(out / f"{name}.csv", rows, rows[0].keys()),
             write_table(rows, TABLE_COLUMNS, out / f"{name}.tex", caption, f"tab:{name}", TABLE_FORMATS),
-            write_text(out / f"{name}.json", json.dumps(_jsonable(device), indent=1) + "\n")]
+            write_text(out / f"{name}.json", json.dumps(public_json(device), indent=1) + "\n")]

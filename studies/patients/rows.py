@@ -13,16 +13,15 @@ import csv
 import dataclasses
 import io
 import json
-import math
 from pathlib import Path
 
-import numpy as np
 
 from formulation.design import Design, LinkLengths
 from formulation.grashof import require_crank_rocker
 from formulation.patient import LoadModel, Patient, PatientCheck, check_device, design_for, target_swing_deg
 
 from ..atomic import write_text
+from ..report import jsonable
 
 PAPER_LENGTHS_MM = tuple(float(v) for v in LinkLengths.paper().as_mm())
 CHECK_POINTS = 3600  # crank angles of the check (0.1 deg)
@@ -95,14 +94,9 @@ def check_summary(check: PatientCheck) -> dict:
 
 
 
-def _jsonable(obj):
-    if isinstance(obj, dict):
-        return {k: _jsonable(v) for k, v in obj.items() if not k.startswith("_")}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, (float, np.floating)):
-        return float(obj) if math.isfinite(obj) else None
-    return obj
+def public_json(obj):
+    """JSON data of ``obj`` without its underscore keys (:func:`studies.report.jsonable`)."""
+    return jsonable(obj, private=False)
 
 
 
@@ -168,7 +162,7 @@ def write_cohort(out: Path, name: str, rows: list[dict], caption: str, redesigne
     cols = CSV_COLUMNS + (REDESIGN_COLUMNS if redesigned else ())
     return [write_rows_csv(out / f"{name}.csv", flat, cols),
             write_table_tex(out / f"{name}.tex", flat, caption, f"tab:{name}", redesigned),
-            write_text(out / f"{name}.json", json.dumps(_jsonable(rows), indent=1) + "\n")]
+            write_text(out / f"{name}.json", json.dumps(public_json(rows), indent=1) + "\n")]
 
 
 COHORT_CAPTION = ("The device {device} checked for each patient: leg load F_E at r_E from O4, the peak hand "

@@ -14,7 +14,7 @@ from .cohort_file import percentile_cohort
 from .device import TABLE_COLUMNS as COHORT_TABLE_COLUMNS
 from .device import TABLE_FORMATS as COHORT_TABLE_FORMATS
 from .device import design_cohort_device, setting_rows
-from .rows import CHECK_POINTS, COHORT_CAPTION, REDESIGN_BOUNDS_MM, TEX_COLUMNS, TEX_FORMATS, _jsonable, check_summary, device_text, flat_row
+from .rows import CHECK_POINTS, COHORT_CAPTION, REDESIGN_BOUNDS_MM, TEX_COLUMNS, TEX_FORMATS, public_json, check_summary, device_text, flat_row
 from .sweep import DEFAULT_HEIGHTS_M, DEFAULT_MASSES_KG, plot_heat_maps, sweep
 
 # progressive therapy for the percentile patients' 80 deg window, the last kept at 0.9 of it
@@ -71,7 +71,7 @@ def reproduce_section(ctx) -> None:
         "The range of motion does: the swing of "
         f"{subject['device_swing_deg']:.2f} deg is unsafe for any patient whose ankle window is smaller.",
     ])
-    ctx.summary.update({"cohort_device": {k: _jsonable(device[k]) for k in ("success", "common_mm", "cranks_mm",
+    ctx.summary.update({"cohort_device": {k: public_json(device[k]) for k in ("success", "common_mm", "cranks_mm",
                                                                              "max_hand_torque_nm", "max_violation")},
-                        "paper_subject": _jsonable(subject), "min_torque_margin": worst,
+                        "paper_subject": public_json(subject), "min_torque_margin": worst,
                         "sweep_grid": grid, "percentile_rows": len(rows) - 1})
