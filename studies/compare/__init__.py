@@ -19,7 +19,7 @@ Built as plan -> run -> records -> report:
   ``de-paper-intended``, :func:`solvers.de.solve_paper_de`) per seed.
 * **run** (:func:`run_study`): each case writes ``records/<case>.json`` atomically; a rerun skips
   every case whose record is complete and was made with the same settings (so an
-  interrupted study resumes). ``jobs > 1`` runs the objectives in parallel processes.
+  interrupted study resumes). ``jobs``/``scheduler`` say where the cases run.
 * **records**: the case, the settings, the :class:`~solvers.result.DesignResult` (without
   IPOPT's multipliers), versions, the verification of every design on the fine grid.
 * **report** (:func:`studies.compare.summary.aggregate`, pure;
@@ -68,7 +68,7 @@ class CompareConfig:
     """Settings of the comparison; units in the names. Validated on construction.
 
     Valid: 1..``MAX_SEEDS`` (100) distinct ``seeds`` in 0..2**32 - 1; ``points`` in 8..3600
-    (formulation.problem.MAX_POINTS, the NLP grid: about 0.2 s and 0.2 GB to build);
+    (formulation.problem.MAX_POINTS, the NLP grid, whose build grows with it);
     ``ipopt_starts`` in 1..100; ``de_maxiter`` in 1..100 000; ``de_popsize`` in 5..100;
     ``de_tol`` in [0, 1]. Each count is bounded, not their product: the run grows with
     seeds x objectives x starts x points (README, "Limits"). ``design`` is the device (the
