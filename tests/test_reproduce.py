@@ -120,8 +120,10 @@ def test_pending_hooks_are_listed(quick_run):
         assert name.replace("_", r"\_") in tex
 
 
-def test_rerun_overwrites_cleanly(quick_run):
-    out, _, summary = quick_run
+def test_rerun_overwrites_cleanly(quick_run, tmp_path):
+    # on a copy: the session's quick run is read by other tests (its tables by the golden test)
+    out = tmp_path / "results"
+    shutil.copytree(quick_run[0], out)
     before = (out / "tables" / "table2.tex").read_text()
     code = cli.main(["reproduce", "--quick", "--out", str(out), "--only", "prototype",
                      "--no-pdf", "--no-progress"])
