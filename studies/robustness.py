@@ -42,8 +42,10 @@ from solvers.registry import NLP_SOLVERS  # ipopt, sqp, ipopt-exchange, sqp-exch
 
 from . import engine
 from .atomic import write_text
+from .nlp_solvers import process_solvers
 from .provenance import settings_digest
 from .report import jsonable
+from .binomial import wilson_interval
 from .validate import finite_float, prepare_out_dir
 
 PAPER_SOLVERS = ("de-paper-printed", "de-paper-intended")
@@ -53,7 +55,6 @@ DE_GENERATOR = "seeds"  # DE draws its own population from the case's seed
 SCALE_INVARIANT = ("paper", "transmission", "torque")
 UNITS = OBJECTIVE_UNITS
 SHAPE_GROUND_MM = 280.0
-WILSON_Z = 1.959963984540054  # the standard normal's 97.5 % quantile: a two-sided 95 % interval
 MAX_STARTS = 100_000
 _NAME = re.compile(r"^[A-Za-z0-9_.+]+$")
 
@@ -225,8 +226,6 @@ def solve_case(case: Case, config: RobustnessConfig, cache: dict) -> dict:
     uses too) and re-solved with the variant's parameters."""
     problem = _variant(config, case.variant).problem(case.objective)
     if case.solver in NLP_SOLVERS:
-        from .compare import process_solvers
-
         slot = (case.solver, problem.structure_key())
         if slot not in cache:  # the process's solvers, shared with compare (one build for both)
             cache[slot] = process_solvers().get(problem, name=case.solver)
@@ -262,22 +261,6 @@ def case_cost(case: Case, config: RobustnessConfig) -> float:
 
 
 # --- records -> report (pure) ----------------------------------------------------------------------
-
-def wilson_interval(successes: int, n: int, z: float = WILSON_Z) -> tuple[float, float] | None:
-    """The Wilson score interval of a binomial proportion (95 % for the default z), or None
-    for n = 0. Unlike p +- z sqrt(p(1-p)/n) it stays inside [0, 1] and is not empty at 0/n
-    or n/n."""
-    if n == 0:
-        return None
-    p = successes / n
-    denominator = 1 + z * z / n
-    centre = (p + z * z / (2 * n)) / denominator
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denominator
-    # at 0/n and n/n an end is exactly 0 or 1 (centre -+ half cancel), not 1e-16 off it
-    lo = 0.0 if successes == 0 else max(0.0, centre - half)
-    hi = 1.0 if successes == n else min(1.0, centre + half)
-    return (lo, hi)
-
 
 def cluster_optima(designs: Sequence[tuple], tol_mm: float, shape: bool = False) -> list[dict]:
     """Distinct optima among verified designs ``(lengths_mm, fun)``: sorted by objective

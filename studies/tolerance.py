@@ -210,7 +210,7 @@ def _stats(a) -> dict:
 
 def probability_at_least(swing_deg, threshold_deg: float) -> dict:
     """P(swing >= threshold) over the valid samples, with its 95 % Wilson interval."""
-    from .robustness import wilson_interval
+    from .binomial import wilson_interval
 
     a = np.asarray(swing_deg, dtype=float)
     a = a[np.isfinite(a)]

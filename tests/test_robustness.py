@@ -19,7 +19,8 @@ from formulation.grashof import crank_rotation_margins
 from formulation.problem import ProblemConfig
 from solvers.starts import PAPER_LENGTHS_MM, generated_starts
 from studies import cli, engine, robustness
-from studies.robustness import RobustnessConfig, Variant, cluster_optima, wilson_interval
+from studies.robustness import RobustnessConfig, Variant, cluster_optima
+from studies.binomial import wilson_interval
 
 Z = 1.959963984540054
 

@@ -27,7 +27,9 @@ from formulation.design import Design
 from studies import robustness
 from studies import tolerance as tol
 from studies.cli import main
-from studies.robustness import RobustnessConfig, cluster_optima, wilson_interval
+from studies import binomial
+from studies.robustness import RobustnessConfig, cluster_optima
+from studies.binomial import wilson_interval
 
 PAPER_MM = np.array([280.0, 104.0, 235.0, 164.0])
 MEASURED_DEG = 84.00  # the prototype's mean swing, the paper's Table 2
@@ -233,4 +235,4 @@ def test_wilson_interval_is_the_roots_of_its_quadratic(k, n):
 def test_wilson_interval_by_hand_arithmetic():
     # 3/10: centre (0.3 + z^2/20) / (1 + z^2/10) = 0.3555, half-width 0.2477
     assert tuple(round(v, 4) for v in wilson_interval(3, 10)) == (0.1078, 0.6032)
-    assert robustness.WILSON_Z == pytest.approx(NormalDist().inv_cdf(0.975), rel=1e-15)
+    assert binomial.WILSON_Z == pytest.approx(NormalDist().inv_cdf(0.975), rel=1e-15)

@@ -49,6 +49,7 @@ from formulation.design import Design, LinkLengths
 from formulation.problem import MAX_POINTS, OBJECTIVE_UNITS, OBJECTIVES, ProblemConfig
 
 from .. import engine
+from ..nlp_solvers import ProcessSolvers, process_solvers
 from ..provenance import settings_digest
 from ..validate import MAX_SEED, MAX_SEEDS, MAX_STARTS
 
@@ -163,28 +164,7 @@ def plan(config: CompareConfig) -> list[Case]:
 
 # --- run: one case on the study engine ----------------------------------------------------------------
 
-class _Solvers:
-    """NLP solvers (solvers.registry's names) built once per problem structure, within one
-    process."""
-
-    def __init__(self):
-        self._built, self.build_time_s = {}, {}
-
-    def get(self, problem: ProblemConfig, exchange: bool = False, name: str | None = None):
-        from solvers.registry import build_solver
-
-        name = name or (SOLVER_EXCHANGE if exchange else SOLVER_IPOPT)
-        key = problem.structure_key()
-        slot = (key, name)
-        if slot not in self._built:
-            solver = build_solver(name, problem)
-            self._built[slot] = solver
-            if name == SOLVER_IPOPT:
-                self.build_time_s[key] = solver.build_time_s
-        return self._built[slot]
-
-
-def solve_result(case: Case, config: CompareConfig, solvers: _Solvers):
+def solve_result(case: Case, config: CompareConfig, solvers: ProcessSolvers):
     """The DesignResult of one case (never raises for a failed solve)."""
     from solvers import de
     from solvers.multistart import best_of_starts
@@ -192,10 +172,10 @@ def solve_result(case: Case, config: CompareConfig, solvers: _Solvers):
 
     problem, design = config.problem(case.objective), config.design
     if case.solver == SOLVER_IPOPT:
-        return best_of_starts(solvers.get(problem), problem, design, seed=case.seed,
+        return best_of_starts(solvers.get(problem, SOLVER_IPOPT), problem, design, seed=case.seed,
                               n_starts=config.ipopt_starts)
     if case.solver == SOLVER_EXCHANGE:
-        return best_of_starts(solvers.get(problem, exchange=True), problem, design, seed=case.seed,
+        return best_of_starts(solvers.get(problem, SOLVER_EXCHANGE), problem, design, seed=case.seed,
                               n_starts=config.ipopt_starts)
     if case.solver == SOLVER_DE:
         return de.solve_de(problem, design, seed=case.seed, maxiter=config.de_maxiter,
@@ -208,7 +188,7 @@ def solve_result(case: Case, config: CompareConfig, solvers: _Solvers):
         tries = []
         for sign in (-1.0, 1.0):
             relaxed = dataclasses.replace(problem, target_range_deg=problem.target_range_deg * (1 + sign * band))
-            r = best_of_starts(solvers.get(problem), relaxed, design, seed=case.seed,
+            r = best_of_starts(solvers.get(problem, SOLVER_IPOPT), relaxed, design, seed=case.seed,
                                n_starts=config.ipopt_starts)
             check = verify(r.x, problem, design)  # against the exact target, like DE's designs
             tries.append(dataclasses.replace(
@@ -220,13 +200,6 @@ def solve_result(case: Case, config: CompareConfig, solvers: _Solvers):
         return dataclasses.replace(best, wall_time_s=sum(t.wall_time_s for t in tries),
                                    nfev=sum(t.nfev for t in tries))
     raise ValueError(f"case.solver = {case.solver!r}: expected one of {SOLVER_ORDER}")
-
-
-def process_solvers() -> _Solvers:
-    """The IPOPT solvers of this process, built once per structure for every study that
-    solves the NLP here (compare and robustness: ``ankle-design reproduce`` runs both on
-    one pool, and a worker builds each NLP once for both)."""
-    return engine.process_cache("studies.nlp-solvers").setdefault("solvers", _Solvers())
 
 
 #: Rough seconds per case at the reproduce settings (360 angles, 4 starts, DE at tol 1e-8),
