@@ -12,8 +12,8 @@ Dask cluster with the same records.
 Per (objective, solver, variant, generator) :func:`aggregate` reports the starts, how many
 ended verified (``success``: converged and feasible on the 0.01 deg grid), the success rate
 with its 95 % Wilson interval, the best objective and design, the distinct verified optima
-(:func:`cluster_optima`: designs within ``cluster_tol_mm`` of a better one are the same
-optimum; with the ground link free the scale-invariant objectives are compared in shape,
+(:func:`cluster_optima`: designs within ``cluster_tol_mm``, 1 mm by default, of a better one
+are the same optimum; with the ground link free the scale-invariant objectives are compared in shape,
 scaled to r1 = 280 mm), the solver's status counts of the failures, and iterations and
 wall time (median and 90th percentile). A row without a verified design says so and gives
 the smallest violation found; it never offers a design.
