@@ -71,7 +71,7 @@ PAPER_TABLE_FORMATS = {"F": ".5g", "FO": ".3f", "range": ".3f", "to_paper": ".1f
 def paper_table_caption(config: CompareConfig) -> str:
     ground = (f"ground fixed at {config.ground_mm:g} mm" if config.ground_mm is not None else "ground free")
     return ("The paper's DE (population 50, 100–300 mm, " + ground + f", {config.points} crank angles) on its "
-            "pseudo-objective eq 31 as printed and in the intended reading (solvers/de.py): the distinct "
+            "pseudo-objective eq 31 as printed and in the intended reading (formulation/paper_model.py): the distinct "
             "designs found over the seeds, the pseudo-objective and its FO = |min θ4| (interior angle), the "
             "rocker swing, the transmission-angle range, and whether the design meets our constraints "
             "(fine grid). First rows: the paper's own design under both readings.")
