@@ -79,6 +79,7 @@ def main(argv=None) -> int:
     parser.add_argument("--no-cluster", action="store_true")
     parser.add_argument("--output", default="BENCHMARKS.md")
     args = parser.parse_args(argv)
+    load_before = os.getloadavg()[0]
     rows = []
     for label, executor, _ in executors(not args.no_cluster):
         for redesign, n in ((False, args.check), (True, args.redesign)):
@@ -100,7 +101,9 @@ def main(argv=None) -> int:
            "crank angles; the redesign adds the torque-optimal device for the patient's own swing by `sqp` (IPOPT "
            "behind it), 360 crank angles, verified on the 0.01 deg grid. *Speed-up*: the serial time per patient "
            "over this row's, in the same run.", "",
-           _machine_line(machine_info()), "",
+           _machine_line(machine_info()) + f" Load average (1 min) at the start: {load_before:.1f}, at the end: "
+           f"{os.getloadavg()[0]:.1f}; on {os.cpu_count()} cores a load above about 1 means other work shared "
+           "them, and the executors' ratios are then not theirs alone.", "",
            "| executor | what | patients | wall (s) | patients per s | per patient (ms) | speed-up | not verified |",
            "|---|---|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
