@@ -36,7 +36,7 @@ r_E (``ProblemConfig.rocker_min_mm``, a bound): the foot's centre of mass stays 
 Valid input: heights in [0.5, 2.6] m, masses in [10, 400] kg, ankle limits and their sum in
 (0, 180) deg, strength fraction and safety fraction in (0, 1], arm torque in (0, 1000] N m,
 strap preload in [0, 2000] N, ``--points`` (the NLP grid) in 8..3600, ``--grid`` (per axis
-of the sweep) in 2..60, a cohort of at most 1 000 000 rows (held in memory, about 0.45 kB a
+of the sweep) in 2..60, a cohort of at most 1 000 000 rows (held in memory, about 0.5 kB a
 patient; the records and the outputs are streamed: :mod:`studies.patients.cohort`).
 
 The package: this module is the subcommand (prepare the input, execute a mode, print);

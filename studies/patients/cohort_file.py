@@ -14,7 +14,7 @@ from formulation.patient import (ANKLE_RANGE_DEG, HEIGHT_RANGE_M, MASS_RANGE_KG,
 
 from ..validate import UsageError
 
-# The patients are held in memory (about 0.45 kB each: 44 MB for 100 000, BENCHMARKS.md); the
+# The patients are held in memory (about 0.5 kB each, BENCHMARKS.md "Patients"); the
 # records and the outputs are streamed
 MAX_COHORT_ROWS = 1_000_000
 
