@@ -161,7 +161,7 @@ def _command(cohort: Path, out: Path) -> list:
 
 
 def test_sigkill_part_way_then_the_same_command_ends_with_the_uninterrupted_json(tmp_path):
-    cohort = _csv(tmp_path / "c.csv", _patients(90, seed=5))
+    cohort = _csv(tmp_path / "c.csv", _patients(300, seed=5))  # 100 blocks: time to kill it part way
     whole = tmp_path / "whole"
     subprocess.run(_command(cohort, whole), check=True, capture_output=True, timeout=600)
     killed = tmp_path / "killed"
@@ -180,12 +180,12 @@ def test_sigkill_part_way_then_the_same_command_ends_with_the_uninterrupted_json
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait(timeout=60)
     finished = len(written())
-    assert 3 <= finished < 30 and not (killed / "patients.json").exists()
+    assert 3 <= finished < 100 and not (killed / "patients.json").exists()
     rerun = subprocess.run(_command(cohort, killed), capture_output=True, text=True, timeout=600)
     assert rerun.returncode == 0, rerun.stderr
     reused = int(rerun.stderr.split("finished records of ")[1].split(" of ")[0])
     assert reused >= 3 * finished - 3  # the blocks written before the kill (one may have been mid-write)
-    assert "of 90 patients" in rerun.stderr
+    assert "of 300 patients" in rerun.stderr
     assert (killed / "patients.json").read_text() == (whole / "patients.json").read_text()
     assert (killed / "patients.csv").read_text() == (whole / "patients.csv").read_text()
     assert json.loads(rerun.stdout) == json.loads((whole / "patients.json").read_text())
