@@ -1,7 +1,11 @@
 """Constraint exchange against the full-grid NLP: same optimum, full-grid feasible, honest
 fallback, built once."""
+import math
+
 import numpy as np
 import pytest
+
+import independent
 
 from formulation.cycle import crank_grid
 from formulation.design import Design
@@ -67,7 +71,26 @@ def test_built_once_and_structure_checked():
         solver.solve([250, 110, 230, 170], config=ProblemConfig(objective="torque", points=POINTS))
 
 
-def test_impossible_target_is_a_failure():
+def test_impossible_target_is_a_failure_that_says_why():
+    """A 175 deg swing is out of reach inside the 100..300 mm box with transmission angles in
+    30..150 deg (the full-grid NLP, a second formulation, finds it infeasible too). The failure
+    must be IPOPT's infeasibility, not another one: the status, the message naming the swing
+    row and the target, and the fine-grid numbers of the reported design recomputed here by the
+    closed form (tests/independent.py): its swing, its violation |swing - 175| / 175 and that
+    the swing is the worst row."""
     config = ProblemConfig(objective="compact", points=POINTS, target_range_deg=175.0)
     r = ExchangeDesignSolver(config).solve([250, 110, 230, 170])
-    assert not r.success
+    assert not r.success and not r.converged
+    assert r.status == "Infeasible_Problem_Detected", r.message
+    assert math.isnan(r.fun)
+    assert "target 175 deg" in r.message and "in rocker_range" in r.message
+    assert r.extra["worst_group"] == "rocker_range"
+    swing = math.degrees(independent.rocker_range_rad(*(np.array(r.x) / 1000)))
+    assert r.rocker_range_deg == pytest.approx(swing, abs=1e-6)
+    assert swing < 175.0 - 10.0  # far from the target, not a near miss
+    violation, worst_row = independent.worst(r.x, config)
+    assert worst_row == "rocker_range"
+    assert r.max_violation == pytest.approx(violation, rel=1e-6)
+    assert r.max_violation == pytest.approx(abs(swing - 175.0) / 175.0, rel=1e-6)
+    full = IpoptDesignSolver(config).solve([250, 110, 230, 170])
+    assert not full.success and full.status == "Infeasible_Problem_Detected"
