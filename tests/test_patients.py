@@ -17,6 +17,8 @@ Reference numbers are typed here from the sources (not read from the package's d
 import csv
 import json
 import math
+import re
+from pathlib import Path
 
 import pytest
 
@@ -67,11 +69,47 @@ def test_the_papers_subject_is_beyond_the_95th_percentile_man():
     assert paper_values.SUBJECT_MASS_KG > NHANES[("male", 95)][1]
 
 
+PAPER_TEXT = Path("/work/shared/reference/000_b0fbd135ecf5e24c.txt")
+
+
+def paper_arm_torques() -> dict:
+    """{sex: N m} read from the paper's section 4 sentence (the shared copy of its text when
+    present, else the sentence as printed): "The value of 71 Nm for male healthy subjects was
+    used for the maximum torque of the human arm, and the value of 33 Nm was used for females"."""
+    text = PAPER_TEXT.read_text() if PAPER_TEXT.is_file() else (
+        "The value of 71 Nm for male healthy subjects was used for the maximum torque of the human "
+        "arm, and the value of 33 Nm was used for females [33].")
+    m = re.search(r"value of (\d+) Nm for male healthy subjects.*?value of (\d+) Nm was used for females", text)
+    assert m, "the paper's arm-torque sentence is not in its text"
+    return {"male": float(m.group(1)), "female": float(m.group(2))}
+
+
 def test_arm_torque_defaults_are_the_papers():
-    assert Patient(1.7, 70, "male").available_arm_torque_nm == paper_values.ARM_TORQUE_MALE_NM == 71.0
-    assert Patient(1.6, 60, "female").available_arm_torque_nm == paper_values.ARM_TORQUE_FEMALE_NM == 33.0
+    """The default healthy arm torque per sex is the number in the paper's sentence (and
+    paper_values typed it the same); the strength fraction and an explicit torque scale it."""
+    paper = paper_arm_torques()
+    assert paper == {"male": 71.0, "female": 33.0}
+    assert Patient(1.7, 70, "male").available_arm_torque_nm == paper["male"] == paper_values.ARM_TORQUE_MALE_NM
+    assert Patient(1.6, 60, "female").available_arm_torque_nm == paper["female"] == paper_values.ARM_TORQUE_FEMALE_NM
     assert Patient(1.6, 60, "female", strength_fraction=0.5).available_arm_torque_nm == 16.5
     assert Patient(1.6, 60, "female", arm_torque_nm=20.0, strength_fraction=0.4).available_arm_torque_nm == 8.0
+
+
+@pytest.mark.parametrize("sex", ["male", "female"])
+def test_torque_verdict_turns_at_the_papers_arm_torque(sex):
+    """Behaviour at the threshold: a patient whose strength fraction makes the default arm
+    torque (the paper's) exactly cover the device's hand torque passes, one a hair weaker
+    fails. The hand torque is taken from a check of the same patient at full strength (it does
+    not depend on strength), the threshold fraction from the paper's number, so a default that
+    is not the paper's moves the turn and fails one side."""
+    hand = check_device(Patient(1.7, 70.0, sex), points=360).hand_torque_nm
+    f = hand / paper_arm_torques()[sex]
+    assert 0 < f < 1  # the threshold is a valid strength fraction
+    at = check_device(Patient(1.7, 70.0, sex, strength_fraction=f * (1 + 1e-9)), points=360)
+    below = check_device(Patient(1.7, 70.0, sex, strength_fraction=f * (1 - 1e-6)), points=360)
+    assert at.hand_torque_nm == below.hand_torque_nm == hand
+    assert at.torque_margin == pytest.approx(1.0, abs=1e-6) and at.verdict["torque"] == "pass"
+    assert below.torque_margin < 1.0 and below.verdict["torque"] == "fail"
 
 
 # --- the load -----------------------------------------------------------------------------------
