@@ -179,7 +179,7 @@ def test_solvers_are_built_once_per_structure_and_process(tmp_path, monkeypatch)
     from solvers.exchange import ExchangeDesignSolver
     from solvers.ipopt import IpoptDesignSolver
 
-    monkeypatch.setattr(engine, "_CACHES", {})  # a fresh process's cache
+    monkeypatch.setattr(engine.worker, "_CACHES", {})  # a fresh process's cache (read where execute_case runs)
     config = RobustnessConfig(objectives=("compact", "transmission"), solvers=("ipopt", "ipopt-exchange"), starts=4,
                               variants=(Variant(points=36), Variant(name="t60", target_range_deg=60, points=36)))
     full, exchange = IpoptDesignSolver.builds, ExchangeDesignSolver.builds
@@ -188,7 +188,7 @@ def test_solvers_are_built_once_per_structure_and_process(tmp_path, monkeypatch)
     # one NLP per (objective, solver kind): the 60 deg variant and every start re-solve it;
     # each full-grid solver holds one exchange solver more, its presolve
     assert IpoptDesignSolver.builds - full == 2 and ExchangeDesignSolver.builds - exchange == 2 + 2
-    assert len(engine._CACHES[STUDY]) == 4
+    assert len(engine.worker._CACHES[STUDY]) == 4
 
 
 @pytest.mark.parametrize("n, workers", [(1, 2), (7, 2), (100, 2), (1000, 2), (1000, 16), (5, 1)])
