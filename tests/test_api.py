@@ -25,9 +25,13 @@ def cli_json(*argv, cwd=None) -> object:
 
 def test_doctests_of_the_public_api(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)  # the examples write only into temp dirs; this keeps stray files out
-    result = doctest.testmod(ankle_design.api, optionflags=doctest.ELLIPSIS)
-    assert result.attempted >= 20  # every public function has an example
-    assert result.failed == 0
+    # the modules that define the public names (ankle_design.api and the siblings it re-exports)
+    modules = {sys.modules[getattr(ad, n).__module__] for n in ad.__all__
+               if getattr(getattr(ad, n), "__module__", "").startswith("ankle_design")}
+    assert ankle_design.api in modules
+    results = [doctest.testmod(m, optionflags=doctest.ELLIPSIS) for m in sorted(modules, key=lambda m: m.__name__)]
+    assert sum(r.attempted for r in results) >= 20  # every public function has an example
+    assert sum(r.failed for r in results) == 0
     public = [getattr(ad, n) for n in ad.__all__ if callable(getattr(ad, n)) and not isinstance(getattr(ad, n), type)]
     for fn in public:
         assert fn.__doc__ and ">>>" in fn.__doc__, f"{fn.__name__} has no doctest"
