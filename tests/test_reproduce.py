@@ -111,13 +111,31 @@ def test_paper_comparisons_are_recorded_and_counted(quick_run):
     assert range_row["paper"] == 79.69 and range_row["reproduced"] is True
 
 
-def test_pending_hooks_are_listed(quick_run):
+def test_every_hook_is_filled_by_a_section_that_writes_what_it_promised(quick_run):
+    """HOOKS names the sections other parts of the project were to fill and what each should
+    write. Both are registered now, so the quick run has nothing pending (summary.json and the
+    report say nothing of hooks) and each hook's section ran and wrote what its text promises:
+    every tables/NAME.tex it names is written and input by the report, every figures/NAME
+    written as .png and .pdf. (A hook left pending: tests/test_compare.py.)"""
     out, _, summary = quick_run
+    assert set(reproduce.HOOKS) == {"section_sizing", "nlp_vs_de"}
     registered = {s.name for s in reproduce.SECTIONS}
-    assert set(summary["pending_hooks"]) == set(reproduce.HOOKS) - registered
+    assert set(reproduce.HOOKS) <= registered
+    assert summary["pending_hooks"] == {}
     tex = (out / "report.tex").read_text()
-    for name in summary["pending_hooks"]:
-        assert name.replace("_", r"\_") in tex
+    assert "Not yet in this job" not in tex
+    inputs = set(re.findall(r"\\input\{([^}]*)\}", tex))
+    for name, promise in reproduce.HOOKS.items():
+        assert summary["sections"][name]["status"] == "ok", summary["sections"][name]["error"]
+        tables = re.findall(r"\btables/\w+\.tex", promise)
+        figures_ = re.findall(r"\bfigures/\w+", promise)
+        assert tables, promise  # every hook promises at least a table
+        for rel in tables:
+            assert rel in summary["files"] and rel in inputs, rel
+            assert "\\begin{table}" in (out / rel).read_text() or "\\begin{tabular}" in (out / rel).read_text()
+        for rel in figures_:
+            assert {f"{rel}.png", f"{rel}.pdf"} <= set(summary["files"]), rel
+            assert (out / f"{rel}.png").read_bytes().startswith(b"\x89PNG")
 
 
 def test_rerun_overwrites_cleanly(quick_run, tmp_path):
