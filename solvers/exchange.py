@@ -177,6 +177,8 @@ class ExchangeDesignSolver:
             state["nfev"] += int(st.get("n_call_nlp_f", 0))
             state.update(status=st.get("return_status", "unknown"), converged=bool(st.get("success", False)))
             if not state["converged"]:
+                # where IPOPT stopped, which the result reports (not the round's start)
+                state["x"] = np.array(sol["x"]).ravel().tolist()
                 break
             state["x"] = np.array(sol["x"]).ravel().tolist()
             state["lam"] = {"lam_g0": np.array(sol["lam_g"]).ravel(), "lam_x0": np.array(sol["lam_x"]).ravel()}

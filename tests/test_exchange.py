@@ -77,7 +77,7 @@ def test_impossible_target_is_a_failure_that_says_why():
     must be IPOPT's infeasibility, not another one: the status, the message naming the swing
     row and the target, and the fine-grid numbers of the reported design recomputed here by the
     closed form (tests/independent.py): its swing, its violation |swing - 175| / 175 and that
-    the swing is the worst row."""
+    the swing is the worst row; the design is the one the full-grid NLP stops at."""
     config = ProblemConfig(objective="compact", points=POINTS, target_range_deg=175.0)
     r = ExchangeDesignSolver(config).solve([250, 110, 230, 170])
     assert not r.success and not r.converged
@@ -94,3 +94,6 @@ def test_impossible_target_is_a_failure_that_says_why():
     assert r.max_violation == pytest.approx(abs(swing - 175.0) / 175.0, rel=1e-6)
     full = IpoptDesignSolver(config).solve([250, 110, 230, 170])
     assert not full.success and full.status == "Infeasible_Problem_Detected"
+    # the design reported is where IPOPT stopped, as the full-grid NLP reports it, not the start
+    assert r.x != pytest.approx(r.x0, abs=1.0)
+    assert r.x == pytest.approx(full.x, abs=1e-3)
