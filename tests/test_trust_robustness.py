@@ -4,7 +4,8 @@ own tests do not build (docs/MUTATION.md: the mutants they left alive).
 * A scale-invariant objective with the ground free: designs of one shape and different
   sizes are one optimum (compared at a 280 mm ground), and the row says it clustered shapes.
 * A row whose every start raised: nothing verified, no iterations or times to take a
-  quantile of (NaN), all its starts counted as raised.
+  quantile of (NaN), all its starts counted as raised; a row of failed starts whose
+  violations JSON wrote as null: the smallest real one.
 * The findings have one line of text per row, with the counts by hand; the tables print a
   design as r1/r2/r3/r4 to 0.1 mm and the count reached out of the verified.
 """
@@ -57,6 +58,17 @@ def test_a_row_whose_every_start_raised():
     assert summary["errors"] == ["c0", "c1", "c2"]
     (line,) = summary["findings"]
     assert line.startswith("compact / ipopt / baseline / sobol: no verified design from 3 starts")
+    assert robustness.success_table_rows(summary)[0]["best_fun"] == "none verified"
+
+
+def test_the_smallest_violation_skips_what_json_cannot_hold():
+    """A failed start's violation read back from JSON is null (inf or NaN written out): it
+    counts as infinite, so the row gives the smallest real one."""
+    recs = [_record(i, "compact", "baseline", SHAPE, 900.0, success=False) for i in range(3)]
+    for r, v in zip(recs, (None, math.nan, 0.3)):
+        r["result"]["max_violation"] = v
+    (row,) = robustness.aggregate(recs, RobustnessConfig(objectives=("compact",), solvers=("ipopt",)))["rows"]
+    assert row["verified"] == 0 and row["smallest_violation"] == 0.3
 
 
 def test_findings_and_tables_by_hand():
@@ -71,6 +83,7 @@ def test_findings_and_tables_by_hand():
     assert line.endswith("failures: Infeasible_Problem_Detected 1")
     (table,) = robustness.success_table_rows(summary)
     assert table["verified_text"] == "3/4" and table["objective"] == "compact (mm)"
+    assert table["best_fun"] == 783.0
     lo, hi = summary["rows"][0]["success_ci95"]
     assert table["rate_text"] == f"75 % ({100 * lo:.0f} %–{100 * hi:.0f} %)"
     optima = robustness.optima_table_rows(summary)
