@@ -45,6 +45,7 @@ def test_a_rerun_reuses_every_finished_case_and_rewrites_none(serial):
     before = {p.name: p.read_bytes() for p in (out / "records").glob("*.json")}
     again = engine.run(STUDY, TINY, out)
     assert again.ran == 0 and again.reused == len(before)
+    assert again.reused_names == tuple(r["name"] for r in first.records) and again.failed == ()
     assert {p.name: p.read_bytes() for p in (out / "records").glob("*.json")} == before
     assert [r["name"] for r in again.records] == [r["name"] for r in first.records]
 
@@ -91,6 +92,10 @@ def test_an_exception_in_a_case_is_an_error_record_with_its_traceback(tmp_path, 
     config = RobustnessConfig(objectives=("compact",), solvers=("ipopt",), starts=2, variants=(Variant(points=36),))
     outcome = engine.run(STUDY, config, tmp_path)
     assert outcome.ran == 2 and engine.errors(outcome.records) == [c.name for c in robustness.plan(config)]
+    assert list(outcome.failed) == engine.errors(outcome.records) and outcome.reused_names == ()
+    # the same names without the records in memory (a study that leaves them on disk)
+    on_disk = engine.run(STUDY, config, tmp_path / "on-disk", keep_records=False)
+    assert on_disk.records == [] and list(on_disk.failed) == engine.errors(outcome.records)
     rec = outcome.records[0]
     assert rec["status"] == "error" and rec["result"] is None
     assert rec["error"] == f"RuntimeError: deliberate failure in {rec['name']}"
@@ -103,6 +108,7 @@ def test_a_local_process_pool_gives_the_same_records(serial, tmp_path):
     _, first = serial
     pooled = engine.run(STUDY, TINY, tmp_path, engine.Executor(jobs=2))
     assert pooled.ran == len(first.records)
+    assert pooled.failed == () and pooled.reused_names == ()
     assert comparable(pooled) == comparable(first)
     assert len({r["worker"] for r in pooled.records}) == 2  # both processes worked
 

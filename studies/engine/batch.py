@@ -7,7 +7,7 @@ import sys
 import threading
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from tqdm import tqdm
@@ -23,12 +23,16 @@ from .worker import execute_case, execute_cases
 @dataclass(frozen=True)
 class Outcome:
     """What :func:`run` did: every planned case's record in plan order (none when the run
-    left them on disk, ``keep_records=False``: :func:`iter_records`), and the counts."""
+    left them on disk, ``keep_records=False``: :func:`iter_records`), the counts, the cases
+    whose finished records were reused and those whose ``solve_case`` raised (names, in plan
+    order), so that a caller need not read the records back to know either."""
 
     records: list
     ran: int
     reused: int
     wall_time_s: float
+    reused_names: tuple = ()
+    failed: tuple = ()
 
 
 def case_config(module, config):
@@ -68,6 +72,7 @@ class _Run:
     t0: float
     done: float = 0.0
     keep: bool = True
+    failed: set = field(default_factory=set)
 
 
 def _start(study: str, config, out_dir, keep_records: bool = True) -> _Run:
@@ -127,7 +132,7 @@ class Batch:
     def __init__(self, runs: list, executor: Executor, progress: bool):
         self.runs = runs
         self._live = [r for r in runs if isinstance(r, _Run)]
-        self._reused = [len(r.records) if isinstance(r, _Run) else 0 for r in runs]
+        self._reused = [tuple(r.records) if isinstance(r, _Run) else () for r in runs]
         self._errors: list[BaseException] = []
         self._futures: list = []
         self._client = self._pool = None
@@ -164,6 +169,8 @@ class Batch:
     def _finish(self, run: _Run, case, partial) -> None:
         record = write_record(run.out_dir, case, complete_record(partial, run.study, run.config, run.settings, run.code))
         run.records[case.name] = record if run.keep else None
+        if record.get("status") != "ok":
+            run.failed.add(case.name)
         run.done = time.perf_counter()
         self._bar.update(1)
 
@@ -210,14 +217,15 @@ class Batch:
         if self._errors:
             raise self._errors[0]
         out = []
-        for run, n_reused in zip(self.runs, self._reused):
+        for run, reused in zip(self.runs, self._reused):
             if not isinstance(run, _Run):
                 out.append(run)
                 continue
             end = run.done if run.todo else time.perf_counter()
             out.append(Outcome(records=[run.records[c.name] for c in run.cases if c.name in run.records
                                         and run.keep],
-                               ran=len(run.todo), reused=n_reused, wall_time_s=max(0.0, end - run.t0)))
+                               ran=len(run.todo), reused=len(reused), wall_time_s=max(0.0, end - run.t0),
+                               reused_names=reused, failed=tuple(c.name for c in run.cases if c.name in run.failed)))
         return out
 
 
