@@ -255,8 +255,8 @@ def execute(args, prepared: Prepared) -> int:
     if cohort.reused_patients:
         print(f"ankle-design patients: reused the finished records of {cohort.reused_patients} of "
               f"{cohort.patients} patients in {prepared.out_dir / engine.RECORDS_DIR}", file=sys.stderr)
-    paths = patient_cohort.write_outputs(cohort, name, caption, bool(args.redesign))
-    failed_redesign = any(not r["redesign"]["success"] for r in cohort.rows() if "redesign" in r)
+    paths, counts = patient_cohort.write_outputs(cohort, name, caption, bool(args.redesign))
+    failed_redesign = counts["failed_redesign"] > 0
     if args.json:
         patient_cohort.print_json_rows(cohort.rows())
     else:

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import csv
 import dataclasses
-import hashlib
 import json
 import sys
 from collections import Counter
@@ -37,7 +36,7 @@ from ..atomic import atomic_path
 from ..latex import write_table
 from .rows import (CHECK_POINTS, CSV_COLUMNS, PAPER_LENGTHS_MM, REDESIGN_BOUNDS_MM, REDESIGN_COLUMNS, check_summary,
                    flat_row, redesign, write_table_tex)
-from ..report import jsonable
+from ..provenance import settings_digest
 
 BLOCK_SIZE = 50  # patients per case (a record): a killed run loses at most one block per worker
 TEX_MAX_ROWS = 200
@@ -110,7 +109,7 @@ def settings_key(config: CohortStudyConfig) -> str:
     if not config.redesign:
         for k in ("safety_fraction", "points", "bounds_mm", "solver"):
             c.pop(k)
-    return hashlib.sha256(json.dumps(jsonable(c), sort_keys=True).encode()).hexdigest()[:16]
+    return settings_digest(c)
 
 
 def redesign_solver(solver: str, points: int, bounds_mm):
@@ -137,7 +136,6 @@ def _redesign_solver(config: CohortStudyConfig, cache: dict):
 def solve_case(case: PatientBlock, config: CohortStudyConfig, cache: dict) -> dict:
     """``{"rows": [...]}``: per patient the id, :func:`studies.patients.check_summary` and,
     with ``redesign``, the redesign (warm-started from the block's previous verified one)."""
-
     design = config.design()
     solver = _redesign_solver(config, cache) if config.redesign else None
     rows, warm = [], None
@@ -157,15 +155,29 @@ def case_cost(case: PatientBlock, config: CohortStudyConfig) -> float:
     return len(case.patients) * (0.05 if config.redesign else 0.01)
 
 
+class Counts:
+    """Patients, each verdict's passes and the failed redesigns, counted row by row."""
+
+    def __init__(self):
+        self.patients, self.passed, self.failed_redesign = 0, Counter(), 0
+
+    def add(self, row: dict) -> None:
+        self.patients += 1
+        self.passed.update(k for k in VERDICTS if row["verdict"][k] == "pass")
+        self.failed_redesign += bool(row.get("redesign")) and not row["redesign"]["success"]
+
+    def as_dict(self) -> dict:
+        return {"patients": self.patients, "passed": {k: self.passed[k] for k in VERDICTS},
+                "failed_redesign": self.failed_redesign}
+
+
 def aggregate(records, config: CohortStudyConfig) -> dict:
     """Counts over the records, one at a time: patients, each verdict's passes, failed redesigns."""
-    n, passed, failed_redesign = 0, Counter(), 0
+    counts = Counts()
     for rec in records:
         for row in rec["result"]["rows"]:
-            n += 1
-            passed.update(k for k in VERDICTS if row["verdict"][k] == "pass")
-            failed_redesign += bool(row.get("redesign")) and not row["redesign"]["success"]
-    return {"patients": n, "passed": {k: passed[k] for k in VERDICTS}, "failed_redesign": failed_redesign}
+            counts.add(row)
+    return counts.as_dict()
 
 
 # --- running it and the outputs ------------------------------------------------------------------
@@ -200,21 +212,22 @@ def run(config: CohortStudyConfig, out_dir, progress: bool = False) -> CohortRun
     stay on disk (:meth:`CohortRun.rows`)."""
     out_dir = Path(out_dir)
     cases = plan(config)
-    settings, code = settings_key(config), engine.code_version()
-    reused = sum(len(c.patients) for c in cases
-                 if engine.is_finished(engine.load_record(engine.record_path(out_dir, c)), c, settings, code))
     outcome = engine.run(__name__, config, out_dir, config.executor, progress=progress, keep_records=False)
-    failed = [c.name for c, r in zip(cases, engine.iter_records(out_dir, cases))
-              if r is None or r.get("status") != "ok"]
-    return CohortRun(out_dir, cases, outcome, reused, failed)
+    reused = set(outcome.reused_names)
+    return CohortRun(out_dir, cases, outcome, sum(len(c.patients) for c in cases if c.name in reused),
+                     list(outcome.failed))
+
+
+def _json_element(row, first: bool) -> str:
+    """One element of ``json.dumps(rows, indent=1)``, with what comes before it."""
+    return ("[\n" if first else ",\n") + "\n".join(" " + line for line in json.dumps(row, indent=1).split("\n"))
 
 
 def _json_array(rows, stream) -> None:
     """``json.dumps(list(rows), indent=1)`` written element by element (the same text)."""
     first = True
     for row in rows:
-        stream.write("[\n" if first else ",\n")
-        stream.write("\n".join(" " + line for line in json.dumps(row, indent=1).split("\n")))
+        stream.write(_json_element(row, first))
         first = False
     stream.write("[]" if first else "\n]")
 
@@ -227,25 +240,33 @@ def print_json_rows(rows) -> None:
     sys.stdout.write("]\n")
 
 
-def write_outputs(cohort: CohortRun, name: str, caption: str, redesigned: bool) -> list[Path]:
-    """``<name>.csv``, ``<name>.json`` and ``<name>.tex`` from the records, streamed and
-    atomic: each file whole or not there."""
+def write_outputs(cohort: CohortRun, name: str, caption: str, redesigned: bool) -> tuple[list[Path], dict]:
+    """``<name>.csv``, ``<name>.json`` and ``<name>.tex`` from the records in one pass over
+    them, streamed and atomic (each file whole or not there); returns the paths and the
+    counts of :func:`aggregate`."""
     out = cohort.out_dir
     columns = list(CSV_COLUMNS + (REDESIGN_COLUMNS if redesigned else ()))
     paths = [out / f"{name}.csv", out / f"{name}.tex", out / f"{name}.json"]
-    with atomic_path(paths[0]) as tmp, open(tmp, "w", encoding="utf-8", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=columns, extrasaction="ignore", lineterminator="\n")
+    listed = cohort.patients <= TEX_MAX_ROWS
+    counts, flat_rows = Counts(), []
+    with atomic_path(paths[0]) as csv_tmp, atomic_path(paths[2]) as json_tmp, \
+            open(csv_tmp, "w", encoding="utf-8", newline="") as csv_file, \
+            open(json_tmp, "w", encoding="utf-8") as json_file:
+        w = csv.DictWriter(csv_file, fieldnames=columns, extrasaction="ignore", lineterminator="\n")
         w.writeheader()
         for row in cohort.rows():
-            w.writerow({k: ("" if v is None else v) for k, v in flat_row(row).items()})
-    with atomic_path(paths[2]) as tmp, open(tmp, "w", encoding="utf-8") as f:
-        _json_array(cohort.rows(), f)
-        f.write("\n")
-    if cohort.patients <= TEX_MAX_ROWS:
-        write_table_tex(paths[1], [flat_row(r) for r in cohort.rows()], caption, f"tab:{name}", redesigned)
+            flat = flat_row(row)
+            w.writerow({k: ("" if v is None else v) for k, v in flat.items()})
+            json_file.write(_json_element(row, counts.patients == 0))
+            counts.add(row)
+            if listed:
+                flat_rows.append(flat)
+        json_file.write(("[]" if counts.patients == 0 else "\n]") + "\n")
+    if listed:
+        write_table_tex(paths[1], flat_rows, caption, f"tab:{name}", redesigned)
     else:
-        write_verdict_table(paths[1], aggregate(cohort.records(), None), caption, f"tab:{name}")
-    return paths
+        write_verdict_table(paths[1], counts.as_dict(), caption, f"tab:{name}")
+    return paths, counts.as_dict()
 
 
 def write_verdict_table(path: Path, counts: dict, caption: str, label: str) -> Path:
