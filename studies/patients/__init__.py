@@ -56,7 +56,7 @@ import numpy as np
 
 from formulation.design import Design, LinkLengths
 from formulation.grashof import require_crank_rocker
-from formulation.patient import HEIGHT_RANGE_M, MASS_RANGE_KG, LoadModel, check_device
+from formulation.patient import HEIGHT_RANGE_M, MASS_RANGE_KG, LoadModel
 from formulation.problem import MAX_POINTS, ProblemConfig
 
 from .. import engine
@@ -65,7 +65,7 @@ from .arguments import MAX_BLOCK_SIZE, MAX_GRID, MAX_SETTINGS, add_arguments, ap
 from .cohort import CohortStudyConfig
 from .cohort_file import OPTIONS, make_patient, patient_from_args, percentile_cohort, read_cohort
 from .device import design_cohort_device, write_cohort_device
-from .rows import CHECK_POINTS, COHORT_CAPTION, public_json, check_summary, device_text, redesign
+from .rows import COHORT_CAPTION, public_json, device_text
 from .section import reproduce_section
 from .sweep import write_sweep
 from ..validate import UsageError, check_count, check_range, naming, prepare_out_dir
@@ -163,12 +163,8 @@ def _settings(args) -> tuple:
     return tuple(args.settings_deg)
 
 
-def _solver(args):
-    return patient_cohort.redesign_solver(args.solver, args.points, args.bounds_mm)
-
-
 def cohort_config(args, prepared: Prepared) -> CohortStudyConfig:
-    """The cohort study of ``--cohort`` / ``--percentiles`` from the checked options."""
+    """The cohort study of the checked options (one patient: a cohort of one)."""
     return CohortStudyConfig(patients=prepared.patients, design_mm=tuple(float(v) for v in args.design),
                              model=prepared.model, mounting=args.mounting, redesign=bool(args.redesign),
                              safety_fraction=args.safety_fraction, points=args.points,
@@ -203,20 +199,6 @@ def _print_one(s: dict) -> None:
                   f"hand, verdict {rd['verdict']['overall']}")
 
 
-def evaluate(patients, prepared: Prepared, args, solver=None) -> list[dict]:
-    """check_summary (+ redesign) per (id, patient)."""
-    rows, warm = [], None
-    for pid, patient in patients:
-        s = {"id": pid, **check_summary(check_device(patient, prepared.design, prepared.model, args.mounting,
-                                                     CHECK_POINTS))}
-        if solver is not None:
-            rd = redesign(patient, solver, prepared.model, args.safety_fraction, prepared.design, args.mounting, warm)
-            warm = rd["_result"] if rd["success"] else warm
-            s["redesign"] = rd
-        rows.append(s)
-    return rows
-
-
 
 def execute(args, prepared: Prepared) -> int:
     if prepared.mode == "sweep":
@@ -237,8 +219,9 @@ def execute(args, prepared: Prepared) -> int:
             print(f"wrote {len(res['paths'])} files in {prepared.out_dir}")
         return 0
     if prepared.mode == "one":
-        solver = _solver(args) if args.redesign else None
-        rows = evaluate(prepared.patients, prepared, args, solver)
+        # the cohort's own block, solved here: the same row as a cohort's patient, no records
+        config = cohort_config(args, prepared)
+        rows = patient_cohort.solve_case(patient_cohort.plan(config)[0], config, {})["rows"]
         failed_redesign = any(not r["redesign"]["success"] for r in rows if "redesign" in r)
         s = {k: v for k, v in rows[0].items() if k != "id"}
         if args.json:
