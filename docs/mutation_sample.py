@@ -15,7 +15,8 @@ its own ``random.Random(f"{SEED_2}:{module}")``, the first PER_MODULE_2 kept, so
 package's pool (its code changing) never moves another's sample. ``--write`` replaces that
 round's lines of docs/mutation-sample.txt (round 2 with ``--module M``: only M's) and keeps
 the rest; without it the draw is printed.
-``names`` prints the sampled names (``--round``, ``--module``), ``tally`` the status of each
+``configure --module M`` points the worktree's ``[tool.mutmut]`` at one package of round 2
+(FILES_2, TESTS_2). ``names`` prints the sampled names (``--round``, ``--module``), ``tally`` the status of each
 and the counts per module (equivalent mutants are the names listed under the "Equivalent"
 headings of docs/MUTATION.md).
 """
@@ -87,6 +88,67 @@ MODULES_2 = {
     "formulation.population_data": ["formulation.population_data.*"],
 }
 ROUNDS = {1: MODULES, 2: MODULES_2}
+
+#: Round 2, one package at a time (``configure --module M``): the files mutmut mutates and
+#: the tests that judge them. A package's run then generates only its own mutants and its
+#: clean run and stats cover only its own tests, so a package whose mutants reach nearly every
+#: test (the engine) is measured on the tests written for it instead of the whole selection.
+FILES_2 = {
+    "studies.engine": ["studies/engine/records.py", "studies/engine/provenance.py", "studies/engine/batch.py",
+                       "studies/engine/json_data.py", "studies/engine/worker.py", "solvers/atomic.py"],
+    "studies.patients": ["studies/patients/cohort.py", "studies/patients/device.py", "studies/patients/rows.py"],
+    "studies.classical": ["studies/classical/__init__.py", "studies/classical/outputs.py", "studies/classical/cli.py"],
+    "formulation.time_ratio": ["formulation/time_ratio.py"],
+    "ankle_design.web": ["ankle_design/web/*"],
+    "studies.build": ["studies/build/*"],
+    "studies.accommodation": ["studies/accommodation/*"],
+    "formulation.population_data": ["formulation/population_data.py"],
+}
+TESTS_2 = {
+    "studies.engine": ["tests/studies/test_engine.py", "tests/studies/test_guard_records.py",
+                       "tests/studies/test_tolerance_engine.py", "tests/studies/test_cohort_device_engine.py"],
+    "studies.patients": ["tests/studies/test_patients.py", "tests/studies/test_patient_cohort.py",
+                         "tests/studies/test_cohort_device_engine.py", "tests/studies/test_guard_cohort.py",
+                         "tests/studies/test_guard_exit_codes.py", "tests/studies/test_patients_time_ratio.py",
+                         "--deselect", "tests/studies/test_patients.py::test_sweep_with_redesign_gives_each_patient_the_device_a_cold_solve_gives",
+                         "--deselect", "tests/studies/test_patients.py::test_sweep_heat_maps"],
+    "studies.classical": ["tests/studies/test_classical.py", "tests/studies/test_guard_edges.py",
+                          "tests/studies/test_guard_exit_codes.py"],
+    "formulation.time_ratio": ["tests/formulation/test_time_ratio.py", "tests/solvers/test_time_ratio_nlp.py",
+                               "tests/studies/test_patients_time_ratio.py", "tests/studies/test_guard_edges.py"],
+    "ankle_design.web": ["tests/web/test_web_api.py", "tests/web/test_web_serve.py", "tests/web/test_web_accommodation.py",
+                         "tests/web/test_build_web.py", "tests/web/test_web_security.py", "tests/web/test_web_fuzz.py",
+                         "tests/web/test_web_patient_request.py"],
+    "studies.build": ["tests/studies/test_build.py", "tests/studies/test_build_cad.py", "tests/studies/test_build_rules.py",
+                      "tests/studies/test_build_json.py", "tests/studies/test_guard_edges.py"],
+    "studies.accommodation": ["tests/studies/test_accommodation.py", "tests/studies/test_accommodation_check.py",
+                              "tests/studies/test_accommodation_population.py", "tests/studies/test_accommodation_settings.py",
+                              "tests/studies/test_accommodation_uncertainty.py", "tests/studies/test_accommodation_verdicts.py",
+                              "tests/studies/test_accommodation_invariance.py", "tests/studies/test_guard_edges.py"],
+    "formulation.population_data": ["tests/formulation/test_population.py", "tests/studies/test_accommodation_population.py"],
+}
+
+
+def _toml_list(items) -> str:
+    return "[" + ", ".join(f'"{i}"' for i in items) + "]"
+
+
+def configure(module: str, pyproject: pathlib.Path = pathlib.Path("pyproject.toml")) -> None:
+    """Point ``[tool.mutmut]`` of ``pyproject`` (the check's private worktree, never the
+    project's own file) at one package: its files and its tests only."""
+    text = pyproject.read_text()
+    start = text.index("[tool.mutmut]")
+    nxt = re.search(r"^\[", text[start + 1:], re.M)
+    end = len(text) if nxt is None else start + 1 + nxt.start()
+    block = "\n".join([
+        "[tool.mutmut]",
+        f"# configured by docs/mutation_sample.py configure --module {module}",
+        'source_paths = ["formulation", "solvers", "studies", "ankle_design"]',
+        f"only_mutate = {_toml_list(FILES_2[module])}",
+        'pytest_add_cli_args = ["-x", "-q", "-p", "no:cacheprovider", "-n", "0"]',
+        f"pytest_add_cli_args_test_selection = {_toml_list(TESTS_2[module])}",
+    ]) + "\n"
+    pyproject.write_text(text[:start] + block + text[end:])
 
 
 def _meta_codes() -> dict:
@@ -187,13 +249,13 @@ def tally(module: str | None = None, quiet: bool = False, round_: int | None = N
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("command", choices=("sample", "names", "tally"))
+    ap.add_argument("command", choices=("sample", "names", "tally", "configure"))
     ap.add_argument("--round", type=int, choices=tuple(ROUNDS), default=None,
                     help="sample: which round to draw (default 1); names, tally: only its modules")
     ap.add_argument("--seed", type=int, default=None, help=f"default: {SEED} (round 1), {SEED_2} (round 2)")
     ap.add_argument("--per-module", type=int, default=None,
                     help=f"default: {PER_MODULE} (round 1), {PER_MODULE_2} (round 2)")
-    ap.add_argument("--module", help="one module of the round (names, tally; sample --round 2)")
+    ap.add_argument("--module", help="one module of the round (names, tally; sample --round 2; configure)")
     ap.add_argument("--write", action="store_true", help="sample: replace the round's lines of the sample file")
     ap.add_argument("--quiet", action="store_true", help="tally: the table only")
     args = ap.parse_args(argv)
@@ -209,6 +271,10 @@ def main(argv=None) -> int:
             print(HEADERS[round_].format(seed=seed, per=per))
             for m, pool, n in rows:
                 print(m, pool, n)
+    elif args.command == "configure":
+        if args.module not in FILES_2:
+            ap.error(f"configure: --module {args.module!r} is not one of {', '.join(FILES_2)}")
+        configure(args.module)
     elif args.command == "names":
         print("\n".join(n for _, n in read_sample(args.module, args.round)))
     else:
