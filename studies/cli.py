@@ -1,8 +1,10 @@
 """The `ankle-design` command line: one table of subcommands, each a module with
 ``add_arguments(parser)``, ``prepare(args)`` (every check of the input, and the output
-directory; raises ValueError for bad input) and ``execute(args, prepared) -> exit code``. A
-study on the engine whose checks are all in its ``config_from_args`` needs no ``prepare``
-(:func:`prepare_engine_study`).
+directory; raises ValueError for bad input) and ``execute(args, prepared) -> exit code``, or
+a module whose ``COMMAND`` (:class:`studies.command.Command`) is generated from its study's
+config. A study of another package (or a single file on the path) adds its command through
+the entry-point group ``ankle_design.studies`` (``name = module:COMMAND``, found with
+importlib.metadata); a built-in name wins over one of theirs.
 
 Exit codes: 0 done, 1 the study ran but reports a failure (e.g. an optimizer that did not
 converge), or its stdout's reader went away (``| head``: quietly, the written files complete),
@@ -20,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import importlib.metadata
 import os
 import sys
 import tempfile
@@ -50,6 +53,21 @@ SUBCOMMANDS = {
 }
 
 
+#: the entry-point group through which another package adds a study's command
+ENTRY_POINT_GROUP = "ankle_design.studies"
+
+
+def plugin_commands() -> dict:
+    """{name: its entry point} of the commands other packages add (not the built-in names)."""
+    return {ep.name: ep for ep in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP)
+            if ep.name not in SUBCOMMANDS}
+
+
+def _target(module):
+    """What runs a subcommand: the module's generated ``COMMAND``, or the module itself."""
+    return getattr(module, "COMMAND", module)
+
+
 class OneLineParser(argparse.ArgumentParser):
     """argparse, but a usage error is one line on stderr (and exit code 2), no usage block."""
 
@@ -72,8 +90,14 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
         # recognisable by their full names
         p = sub.add_parser(name, help=help_text, description=help_text, allow_abbrev=False)
         if command is None or name == command:
-            importlib.import_module(module).add_arguments(p)
+            _target(importlib.import_module(module)).add_arguments(p)
         p.set_defaults(_module=module)
+    if command is None or command not in SUBCOMMANDS:
+        for name, ep in plugin_commands().items():
+            target = ep.load()
+            p = sub.add_parser(name, help=target.help, description=target.help, allow_abbrev=False)
+            target.add_arguments(p)
+            p.set_defaults(_module=ep.module, _entry_point=ep)
     return parser
 
 
@@ -81,7 +105,7 @@ def _command(argv) -> str | None:
     """The subcommand named by ``argv``, or None (no arguments, --help, a misspelt
     command: then the whole parser reports it). The top-level parser has no option but
     --help, so a subcommand is always the first argument."""
-    return argv[0] if argv and argv[0] in SUBCOMMANDS else None
+    return argv[0] if argv and not argv[0].startswith("-") else None
 
 
 def _parse(parser: argparse.ArgumentParser, argv):
@@ -111,7 +135,11 @@ def main(argv=None) -> int:
     parser = build_parser(_command(argv))
     args = _parse(parser, argv)
     args._argv = argv  # which options were given
-    module = importlib.import_module(args._module)
+    from .command import Command
+
+    module = (args._entry_point.load() if hasattr(args, "_entry_point")
+              else _target(importlib.import_module(args._module)))
+    execute = module.run if isinstance(module, Command) else module.execute
     try:
         prepared = module.prepare(args) if hasattr(module, "prepare") else prepare_engine_study(module, args)
     except ValueError as exc:  # DesignError, ConfigError, UsageError, a config's own check
@@ -123,7 +151,7 @@ def main(argv=None) -> int:
     try:
         # past prepare() the input is valid: whatever raises now is a failure (exit 1),
         # even a ValueError from deep inside, never "bad input"
-        return module.execute(args, prepared)
+        return execute(args, prepared)
     except KeyboardInterrupt:
         print(f"ankle-design {args.command}: interrupted", file=sys.stderr)
         return 130

@@ -45,6 +45,21 @@ class UsageError(ValueError):
     """Bad command-line input: exit code 2."""
 
 
+class FieldError(ValueError):
+    """A config's refusal of one field: the message names the field (the Python API's
+    words); ``option_message``, with ``{option}`` for the option's name, says it as the
+    command line reads it, when the two differ (an option of many values names the one
+    refused). :mod:`studies.command` shows that one for an option given."""
+
+    def __init__(self, message: str, field: str, option_message: str | None = None):
+        super().__init__(message)
+        self.field = field
+        self.option_message = option_message
+
+    def for_option(self, option: str) -> str | None:
+        return None if self.option_message is None else self.option_message.replace("{option}", option)
+
+
 def finite_float(text: str) -> float:
     """argparse ``type``: a float that is finite (argparse names the option on error)."""
     try:

@@ -49,9 +49,10 @@ from formulation.design import Design
 from formulation.problem import MAX_POINTS, OBJECTIVE_UNITS, OBJECTIVES, ProblemConfig
 
 from .. import engine
+from ..command import Option, cli, length_or_free
 from ..nlp_solvers import ProcessSolvers, process_solvers
 from ..engine.provenance import config_digest
-from ..validate import MAX_SEED, MAX_SEEDS, MAX_STARTS
+from ..validate import MAX_SEED, MAX_SEEDS, MAX_STARTS, finite_float
 
 SOLVER_IPOPT, SOLVER_DE, SOLVER_BAND = "ipopt", "de", "ipopt-band"
 SOLVER_EXCHANGE = "ipopt-exchange"
@@ -65,9 +66,11 @@ MAX_DE_POPSIZE = 100  # scipy's popsize: individuals = popsize * 4 lengths
 
 @dataclass(frozen=True)
 class CompareConfig(engine.RunsOnExecutor):
-    """Settings of the comparison; units in the names. Validated on construction.
+    """Settings of the comparison; units in the names. Validated on construction. The fields'
+    metadata are the options of ``ankle-design compare`` (:mod:`studies.command`).
 
-    Valid: 1..``MAX_SEEDS`` (100) distinct ``seeds`` in 0..2**32 - 1; ``points`` in 8..3600
+    Valid: 1..``MAX_SEEDS`` (100) distinct ``seeds`` in 0..2**32 - 1 (a ``range`` of them is
+    taken as its tuple); ``points`` in 8..3600
     (formulation.problem.MAX_POINTS, the NLP grid, whose build grows with it);
     ``ipopt_starts`` in 1..100; ``de_maxiter`` in 1..100 000; ``de_popsize`` in 5..100;
     ``de_tol`` in [0, 1]; ``de_seeds`` (none: every seed) in 1..len(seeds): DE (ours, the
@@ -79,15 +82,25 @@ class CompareConfig(engine.RunsOnExecutor):
     (:mod:`studies.engine`) and change no record.
     """
 
-    seeds: tuple[int, ...] = tuple(range(10))
-    objectives: tuple[str, ...] = OBJECTIVES
-    ground_mm: float | None = 280.0
-    points: int = 360
-    ipopt_starts: int = 8
-    de_maxiter: int = 3000
-    de_tol: float = 1e-8
+    seeds: tuple[int, ...] = field(default=tuple(range(10)), metadata=cli(Option(
+        "--seeds", f"seeds 0..K-1 for DE and the IPOPT start generator, K in 1..{MAX_SEEDS} (default: 10)",
+        metavar="K", type=int, parse=lambda k, _: range(k))))
+    objectives: tuple[str, ...] = field(default=OBJECTIVES, metadata=cli(Option(
+        "--objectives", "objectives to compare (default: all)", nargs="+", choices=OBJECTIVES)))
+    ground_mm: float | None = field(default=280.0, metadata=cli(Option(
+        "--ground-mm", "fixed ground link, mm, in 100..300 (the length box), or 'free' (default: {default}, the "
+        "paper's)", metavar="MM|free", parse=length_or_free)))
+    points: int = field(default=360, metadata=cli(Option(
+        "--points", f"crank-grid points, 8..{MAX_POINTS} (the NLP grid) (default: {{default}})", type=int)))
+    ipopt_starts: int = field(default=8, metadata=cli(Option(
+        "--starts", f"IPOPT: generated starts per seed, 1..{MAX_STARTS} (default: {{default}})", type=int)))
+    de_maxiter: int = field(default=3000, metadata=cli(Option(
+        "--de-maxiter", f"DE generations, 1..{MAX_DE_MAXITER} (default: {{default}})", type=int)))
+    de_tol: float = field(default=1e-8, metadata=cli(Option(
+        "--de-tol", "DE relative tolerance, in [0, 1] (default: {default:g})", type=finite_float)))
     de_popsize: int = 15
-    paper_readings: bool = True
+    paper_readings: bool = field(default=True, metadata=cli(Option(
+        "--no-paper-readings", "leave out the paper's DE (printed and intended pseudo-objective)", const=False)))
     band_reference: bool = True
     exchange: bool = True  # also the constraint-exchange IPOPT solver, same starts
     design: Design = field(default_factory=Design)
@@ -97,9 +110,11 @@ class CompareConfig(engine.RunsOnExecutor):
 
     def __post_init__(self):
         o = type(self).__name__
+        if isinstance(self.seeds, range) and 1 <= len(self.seeds) <= MAX_SEEDS:  # the first K seeds
+            object.__setattr__(self, "seeds", tuple(self.seeds))
         if (not isinstance(self.seeds, tuple) or not 1 <= len(self.seeds) <= MAX_SEEDS
                 or any(isinstance(s, bool) or not isinstance(s, int) or not 0 <= s <= MAX_SEED for s in self.seeds)):
-            raise ValueError(f"{o}.seeds = {self.seeds!r}: expected 1..{MAX_SEEDS} whole numbers in 0..{MAX_SEED}")
+            raise ValueError(f"{o}.seeds = {self.seeds!r}: expected 1..{MAX_SEEDS} seeds, whole numbers in 0..{MAX_SEED}")
         if len(set(self.seeds)) != len(self.seeds):
             raise ValueError(f"{o}.seeds = {self.seeds!r}: seeds repeat")
         if not self.objectives or any(ob not in OBJECTIVES for ob in self.objectives):

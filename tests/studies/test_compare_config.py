@@ -3,11 +3,11 @@ import pytest
 
 from studies.cli import build_parser, main
 from studies.compare import CompareConfig
-from studies.compare.cli import config_from_args
+from studies.compare.cli import COMMAND
 
 
 def _settings(argv):
-    return config_from_args(build_parser().parse_args(["compare", *argv]))
+    return COMMAND.config_from_args(build_parser().parse_args(["compare", *argv]))
 
 
 def test_defaults_without_a_file():

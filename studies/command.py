@@ -1,0 +1,256 @@
+"""A study's subcommand generated from its config dataclass.
+
+A study declares its command once, ``COMMAND = Command(SomeConfig, ...)``, and each field of
+``SomeConfig`` that the command line may set carries its option in its metadata,
+``field(default=..., metadata=cli(Option("--points", "crank-grid points, ...")))``. From that
+the command gets:
+
+* its options, in field order (or ``Command.order``), each with its help, metavar, choices and
+  how its text becomes the field's value (``Option.parse``: ``--seeds K`` -> the seeds
+  ``range(K)``; ``Option.fields``: ``--bounds-mm LO HI`` -> ``lower_mm``, ``upper_mm``);
+* ``--config FILE`` (when ``Command.config_help`` is given): the config from the TOML file
+  (:func:`studies.config.load_config`, errors naming the dotted key), then the options given;
+* the engine's executor options (``--jobs``, ``--scheduler``) when the config has ``jobs`` and
+  ``scheduler`` fields, ``--out``, ``--no-progress`` and ``--json`` as the study asks;
+* its run: ``Command.execute``, or for a study on the engine without one: every case run
+  (resuming), the study's ``write_outputs(records, config, out_dir)``, one headline line.
+
+Every value is checked once, by the config itself (its ``__post_init__``, which names the
+field, for the Python API); a refused value is reported naming the option the user typed
+(:func:`naming_options`): one line, exit code 2 (studies/cli.py). Exit code 1: a case
+raised, or the study's own execute reports a failure.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import importlib
+import re
+import time
+from dataclasses import dataclass
+from typing import Any, Callable
+
+from .validate import FieldError, UsageError, finite_float
+
+OUT_HELP = ("output directory, created after every other input is checked; records in DIR/records/ "
+            "(default: %(default)s)")
+EXECUTOR = "--jobs"  # the key, in Command.order, of the engine's executor options (--jobs | --scheduler)
+_DEFAULT = re.compile(r"\{default(?::([^}]*))?\}")
+_VALUE = object()  # Option.const of an option that takes a value
+
+
+@dataclass(frozen=True)
+class Option:
+    """One command-line option of a config field. ``help`` may hold ``{default}`` (or
+    ``{default:g}``), the field's default. ``parse(value, current)`` makes the field's value
+    from the option's (``current``: the config's values so far, a dict); it raises ValueError
+    ("expected ...") for a value it cannot read. ``fields`` names the fields an option of
+    several values sets, one value each; ``const`` makes a flag that sets the field to it."""
+
+    flag: str
+    help: str
+    metavar: Any = None
+    nargs: Any = None
+    type: Callable | None = None
+    choices: tuple | None = None
+    parse: Callable[[Any, dict], Any] | None = None
+    fields: tuple[str, ...] = ()
+    const: Any = _VALUE
+
+    @property
+    def key(self) -> str:
+        return self.flag
+
+    @property
+    def dest(self) -> str:
+        return self.flag.lstrip("-").replace("-", "_")
+
+    def add(self, parser, default) -> None:
+        text = _DEFAULT.sub(lambda m: format(default, m.group(1) or ""), self.help)
+        if self.const is not _VALUE:
+            parser.add_argument(self.flag, action="store_true", help=text)
+            return
+        kwargs = {k: v for k, v in (("metavar", self.metavar), ("nargs", self.nargs), ("choices", self.choices))
+                  if v is not None}
+        parser.add_argument(self.flag, type=self.type, default=None, help=text, **kwargs)
+
+    def changes(self, args, name: str, current: dict) -> dict:
+        """{field: value} this option sets, from ``args``; {} when it was not given."""
+        value = getattr(args, self.dest)
+        if value is None or value is False:
+            return {}
+        if self.const is not _VALUE:
+            return {name: self.const}
+        if self.parse is not None:
+            try:
+                value = self.parse(value, current)
+            except UsageError:
+                raise
+            except ValueError as exc:
+                text = " ".join(str(exc).split())
+                raise UsageError(f"{self.flag} = {shown(getattr(args, self.dest))}: {text}" if text.startswith(
+                    "expected") else f"{self.flag}: {text}") from None
+        elif isinstance(value, list):
+            value = tuple(value)
+        return dict(zip(self.fields, value)) if self.fields else {name: value}
+
+
+@dataclass(frozen=True)
+class Arguments:
+    """Options added by a function of their own (the design options ``analyze`` shares) and
+    made into the field's value by another, ``make(args)``, which names the option on error."""
+
+    key: str
+    add_arguments: Callable
+    make: Callable | None = None
+
+    def add(self, parser, default) -> None:
+        self.add_arguments(parser)
+
+    def changes(self, args, name: str, current: dict) -> dict:
+        return {} if self.make is None else {name: self.make(args)}
+
+
+def cli(*options) -> dict:
+    """A field's metadata: the command-line options that set it."""
+    return {"cli": options}
+
+
+def shown(value) -> str:
+    """An option's value as the user typed it, for a message."""
+    if isinstance(value, (list, tuple)):
+        return " ".join(v if isinstance(v, str) else format(v, "g") for v in value)
+    return repr(value) if isinstance(value, (str, float)) else str(value)
+
+
+def length_or_free(text, current=None):
+    """``--ground-mm``: a length in mm, or ``free`` (None)."""
+    text = str(text).strip().lower()
+    if text == "free":
+        return None
+    try:
+        return finite_float(text)
+    except argparse.ArgumentTypeError:
+        raise ValueError("expected a finite length in mm or 'free'") from None
+
+
+def naming_options(error: ValueError, owner: str, given: list) -> str:
+    """A config's ``error`` (its message names a field) as the user should read it: naming
+    the option that set the field, with the value typed (a :class:`FieldError`'s own words
+    for the option, when it has them). ``given``: (option, its fields, the value typed, the
+    fields' values) of each option given."""
+    for option, fields, *_ in given:
+        if isinstance(error, FieldError) and error.field in fields and error.option_message:
+            return error.for_option(option.key)
+    message = " ".join(str(error).split())
+    if any(re.search(rf"(?<![\w-]){re.escape(o.key)}\b", message) for o, *_ in given):
+        return message  # it names the option already (the executor's, the design's)
+    found = []
+    for option, fields, typed, values in given:
+        for name in fields:
+            for token in (f"{owner}.{name}", name):
+                if message.startswith(f"{token} = {values.get(name)!r}"):
+                    found.append((-1, f"{option.key} = {typed}" + message[len(f"{token} = {values[name]!r}"):]))
+                elif message.startswith(token) and message[len(token):len(token) + 1] in (" ", ":", "["):
+                    found.append((0, option.key + message[len(token):]))
+            hit = re.search(rf"\b{re.escape(name)}\b", message)
+            if hit:
+                found.append((1 + hit.start(), f"{option.key}: {message}"))
+    return min(found, key=lambda f: f[0])[1] if found else message
+
+
+@dataclass(frozen=True)
+class Command:
+    """A study's subcommand (module docstring). ``study``: the engine module run by the
+    default execute; ``help``: the line in ``ankle-design --help`` (a command of another
+    package; the built-in ones have theirs in studies/cli.py's table)."""
+
+    config: type
+    execute: Callable | None = None
+    study: str | None = None
+    help: str | None = None
+    config_help: str | None = None
+    out: str | None = None
+    out_help: str = OUT_HELP
+    json_help: str | None = None
+    progress: bool = True
+    order: tuple[str, ...] = ()
+
+    def _options(self) -> list:
+        """(option, field) of every config field's options, in field order."""
+        return [(o, f) for f in dataclasses.fields(self.config) for o in f.metadata.get("cli", ())]
+
+    @property
+    def on_engine(self) -> bool:
+        return {"jobs", "scheduler"} <= {f.name for f in dataclasses.fields(self.config)}
+
+    def add_arguments(self, parser) -> None:
+        from . import engine
+
+        adders = {}
+        if self.config_help:
+            adders["--config"] = lambda: parser.add_argument("--config", metavar="FILE", default=None,
+                                                             help=self.config_help)
+        for option, f in self._options():
+            default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
+            adders[option.key] = lambda o=option, d=default: o.add(parser, d)
+        adders["--out"] = lambda: parser.add_argument("--out", metavar="DIR", default=self.out, help=self.out_help)
+        if self.on_engine:
+            adders[EXECUTOR] = lambda: engine.add_executor_arguments(parser)
+        if self.progress:
+            adders["--no-progress"] = lambda: parser.add_argument("--no-progress", action="store_true",
+                                                                  help="no progress bar on stderr")
+        if self.json_help:
+            adders["--json"] = lambda: parser.add_argument("--json", action="store_true", help=self.json_help)
+        for key in [*self.order, *(k for k in adders if k not in self.order)]:
+            adders[key]()
+
+    def config_from_args(self, args):
+        """The config of the --config file (its defaults without one), then the options given,
+        checked once by the config; a refused value names the option (UsageError)."""
+        from .config import load_config
+
+        base = load_config(self.config, getattr(args, "config", None))
+        current = {f.name: getattr(base, f.name) for f in dataclasses.fields(self.config)}
+        given = []
+        for option, f in self._options():
+            changes = option.changes(args, f.name, current)
+            if changes:
+                current.update(changes)
+                given.append((option, tuple(changes), shown(getattr(args, getattr(option, "dest", ""), None)),
+                              changes))
+        for name in ("jobs", "scheduler"):
+            if self.on_engine and getattr(args, name, None) is not None:
+                current[name] = getattr(args, name)
+        changed = {k: v for k, v in current.items() if v is not getattr(base, k)}
+        try:
+            return dataclasses.replace(base, **changed) if changed else base
+        except ValueError as exc:
+            raise UsageError(naming_options(exc, self.config.__name__, given)) from None
+
+    def prepare(self, args):
+        """Every check of the input, then the scheduler reached, then the output directory
+        (last, so that bad input writes nothing): ``(config, out)``, out None without --out."""
+        from . import engine
+        from .validate import prepare_out_dir
+
+        config = self.config_from_args(args)
+        if self.on_engine:
+            engine.check_scheduler(args)
+        out = getattr(args, "out", None)
+        return config, (prepare_out_dir(out, "--out") if out is not None else None)
+
+    def run(self, args, prepared) -> int:
+        return (self.execute or self.run_on_engine)(args, prepared)
+
+    def run_on_engine(self, args, prepared) -> int:
+        """The default run of a study on the engine: its cases (resuming), its outputs, a
+        headline; exit code 1 when a case raised (its traceback in its record)."""
+        from . import engine
+
+        config, out = prepared
+        t0 = time.perf_counter()
+        outcome = engine.run(self.study, config, out, config.executor, progress=not args.no_progress)
+        importlib.import_module(self.study).write_outputs(outcome.records, config, out)
+        print(outcome.headline(args.command, config.executor, time.perf_counter() - t0, out))
+        return engine.report_errors(args.command, list(outcome.failed), out)
