@@ -28,7 +28,7 @@ and :mod:`~studies.classical.cli` (the ``ankle-design classical`` options).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
@@ -38,8 +38,9 @@ from formulation.time_ratio import MAX_TIME_RATIO, unit_time_ratio_deviation_lim
 from solvers.registry import NLP_SOLVERS
 
 from .. import engine
+from ..command import Option, cli
 from ..engine.provenance import config_digest
-from ..validate import MAX_STARTS
+from ..validate import MAX_STARTS, FieldError, finite_float
 
 FAMILIES = ("with-crank", "against-crank")
 UNIT = "neither"  # the one case at Q = 1, where the strokes are equal
@@ -50,20 +51,38 @@ KINEMATIC_DESIGN = Design(load=ExternalLoad(force_n=1.0))
 BOX_TOLERANCE_MM = 1e-6
 
 
-def _grid(name, values, lo, hi, lo_open, o):
-    if (not isinstance(values, tuple) or not 1 <= len(values) <= MAX_GRID_VALUES
-            or any(isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)
-                   or v > hi or v < lo or (lo_open and v == lo) for v in values)):
-        lo_s = "(" if lo_open else "["
-        raise ValueError(f"{o}.{name} = {values!r}: expected 1..{MAX_GRID_VALUES} finite numbers in "
-                         f"{lo_s}{lo:g}, {hi:g}]")
+def check_grid(owner: str, name: str, values, lo: float, hi: float, lo_open: bool, hi_open: bool = False) -> tuple:
+    """A grid of swings or time ratios: 1..MAX_GRID_VALUES distinct finite numbers in
+    [lo, hi] (``lo_open``, ``hi_open``: without that end), as floats. Else FieldError naming
+    ``owner.name`` and the values, and for the option that set them the value refused."""
+    def refuse(message, option_message):
+        raise FieldError(f"{owner}.{name}{message}", name, "{option}" + option_message)
+
+    shown = " ".join(f"{v:g}" for v in values) if isinstance(values, tuple) else repr(values)
+    swing = hi_open  # a swing below 180 deg; a time ratio up to MAX_TIME_RATIO
+    valid = (f"({lo:g}, {hi:g}) deg" if swing else
+             f"[{lo:g}, {hi:g}] (the slow stroke's time over the fast one's, >= 1 by definition)")
+    if isinstance(values, tuple) and len(values) > MAX_GRID_VALUES:
+        refuse(f": {len(values)} values; expected at most {MAX_GRID_VALUES}",
+               f": {len(values)} values; expected at most {MAX_GRID_VALUES}")
+    if not isinstance(values, tuple) or not values or any(isinstance(v, bool) or not isinstance(v, (int, float))
+                                                          for v in values):
+        refuse(f" = {values!r}: expected 1..{MAX_GRID_VALUES} finite numbers", f" = {shown}: expected numbers")
+    for v in values:
+        if not math.isfinite(v) or v > hi or v < lo or (lo_open and v == lo) or (hi_open and v == hi):
+            refuse(f" = {values!r}: " + (f"each must be < {hi:g} deg" if v == hi else
+                                          f"expected 1..{MAX_GRID_VALUES} finite numbers in "
+                                          f"{'(' if lo_open else '['}{lo:g}, {hi:g}]"),
+                   f" = {v:g}: expected values in {valid}")
     if len(set(values)) != len(values):
-        raise ValueError(f"{o}.{name} = {values!r}: values repeat")
+        refuse(f" = {values!r}: values repeat", f" = {shown}: values repeat")
+    return tuple(float(v) for v in values)
 
 
 @dataclass(frozen=True)
 class ClassicalConfig:
-    """Settings of the classical study; units in the names. Validated on construction.
+    """Settings of the classical study; units in the names. Validated on construction. The
+    fields' metadata are the options of ``ankle-design classical`` (:mod:`studies.command`).
 
     Valid: 1..60 distinct ``swings_deg`` in (0, 180) and ``time_ratios`` in [1, 5]
     (formulation.time_ratio.MAX_TIME_RATIO); ``points`` in 8..3600 (the NLP grid; any even
@@ -73,23 +92,34 @@ class ClassicalConfig:
     (:mod:`studies.engine`) and change no record.
     """
 
-    swings_deg: tuple[float, ...] = tuple(float(v) for v in range(30, 121, 10))
-    time_ratios: tuple[float, ...] = tuple(round(1.0 + 0.05 * k, 2) for k in range(11))
-    ground_mm: float = 100.0
-    lower_mm: float = 5.0
+    swings_deg: tuple[float, ...] = field(default=tuple(float(v) for v in range(30, 121, 10)), metadata=cli(Option(
+        "--swings-deg", f"rocker swings, deg, each in (0, 180), at most {MAX_GRID_VALUES} (default: 30 to 120 in "
+        "steps of 10)", metavar="DEG", nargs="+", type=finite_float)))
+    time_ratios: tuple[float, ...] = field(default=tuple(round(1.0 + 0.05 * k, 2) for k in range(11)), metadata=cli(
+        Option("--time-ratios", f"time ratios, each in [1, {MAX_TIME_RATIO:g}] (slow stroke over fast stroke), at "
+               f"most {MAX_GRID_VALUES} (default: 1 to 1.5 in steps of 0.05)", metavar="Q", nargs="+",
+               type=finite_float)))
+    ground_mm: float = field(default=100.0, metadata=cli(Option(
+        "--ground-mm", "the fixed ground link, mm, inside the box (the objective is scale-free) (default: "
+        "{default:g})", type=finite_float)))
+    lower_mm: float = field(default=5.0, metadata=cli(Option(
+        "--bounds-mm", "link-length box, mm, 0 < LO < HI <= 2000, wide enough not to bind (default: 5 1000)",
+        metavar=("LO", "HI"), nargs=2, type=finite_float, fields=("lower_mm", "upper_mm"))))
     upper_mm: float = 1000.0
-    points: int = 72
-    starts: int = 3
-    solver: Literal[NLP_SOLVERS] = "ipopt"
+    points: int = field(default=72, metadata=cli(Option(
+        "--points", f"crank-grid points of the NLP, 8..{MAX_POINTS} (default: {{default}})", type=int)))
+    starts: int = field(default=3, metadata=cli(Option(
+        "--starts", f"NLP starts per cell, members of the family spread along it, 1..{MAX_STARTS} (default: "
+        "{default})", type=int)))
+    solver: Literal[NLP_SOLVERS] = field(default="ipopt", metadata=cli(Option(
+        "--solver", "the NLP solver (default: {default})", choices=NLP_SOLVERS)))
     jobs: int | None = None  # None: the number of cores
     scheduler: str | None = None
 
     def __post_init__(self):
         o = type(self).__name__
-        _grid("swings_deg", self.swings_deg, 0.0, 180.0, True, o)
-        if 180.0 in self.swings_deg:
-            raise ValueError(f"{o}.swings_deg = {self.swings_deg!r}: each must be < 180 deg")
-        _grid("time_ratios", self.time_ratios, 1.0, MAX_TIME_RATIO, False, o)
+        check_grid(o, "swings_deg", self.swings_deg, 0.0, 180.0, lo_open=True, hi_open=True)
+        check_grid(o, "time_ratios", self.time_ratios, 1.0, MAX_TIME_RATIO, lo_open=False)
         for name, lo, hi in (("points", 8, MAX_POINTS), ("starts", 1, MAX_STARTS)):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
