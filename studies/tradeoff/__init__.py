@@ -42,6 +42,7 @@ finished record with the same settings and code. Outputs (:mod:`.outputs`): ``tr
 """
 from __future__ import annotations
 
+import argparse
 import math
 from dataclasses import dataclass, field
 from typing import Literal
@@ -51,7 +52,8 @@ from formulation.problem import ALL_OBJECTIVES, MAX_POINTS, ProblemConfig
 from solvers.registry import NLP_SOLVERS
 
 from .. import engine
-from ..validate import MAX_SEED, MAX_STARTS
+from ..command import Option, cli, length_or_free
+from ..validate import MAX_SEED, MAX_STARTS, finite_float
 
 MAX_FRONT_POINTS = 200
 MAX_CHAINS = 64
@@ -69,9 +71,23 @@ def _whole(owner, name, value, lo, hi):
         raise ValueError(f"{owner}.{name} = {value!r}: expected a whole number in {lo}..{hi}")
 
 
+def _reference(values, current=None):
+    """``--reference-mm``: four lengths in mm, or ``none`` (None)."""
+    if values == ["none"]:
+        return None
+    try:
+        lengths = tuple(finite_float(v) for v in values)
+    except argparse.ArgumentTypeError:
+        lengths = ()
+    if len(lengths) != 4:
+        raise ValueError("expected four finite lengths in mm, or 'none'")
+    return lengths
+
+
 @dataclass(frozen=True)
 class TradeoffConfig(engine.RunsOnExecutor):
-    """Settings of the trade-off study; units in the names. Validated on construction.
+    """Settings of the trade-off study; units in the names. Validated on construction. The
+    fields' metadata are the options of ``ankle-design tradeoff`` (:mod:`studies.command`).
 
     ``objectives`` (A, B): A is minimised with B held to each limit; ``points`` K, the front's
     points (2..200) including its two ends; ``grid_points`` the NLP's crank grid (8..3600);
@@ -82,23 +98,43 @@ class TradeoffConfig(engine.RunsOnExecutor):
     isolated optimum). ``jobs`` and ``scheduler`` say where the cases run and change no record.
     """
 
-    objectives: tuple[str, str] = ("transmission", "compact")
-    points: int = 11
-    ground_mm: float | None = 280.0
-    grid_points: int = 360
-    target_range_deg: float = 80.0
-    lower_mm: float = 100.0
+    objectives: tuple[str, str] = field(default=("transmission", "compact"), metadata=cli(Option(
+        "--objectives", f"minimise A with B held to each limit; two of {', '.join(ALL_OBJECTIVES)} (default: "
+        "transmission compact)", metavar=("A", "B"), nargs=2, choices=ALL_OBJECTIVES)))
+    points: int = field(default=11, metadata=cli(Option(
+        "--points", f"K, the front's points with its two ends, 2..{MAX_FRONT_POINTS} (default: {{default}})",
+        type=int)))
+    ground_mm: float | None = field(default=280.0, metadata=cli(Option(
+        "--ground-mm", "fixed ground link, mm, inside the box, or 'free' (default: {default:g}, the paper's)",
+        metavar="MM|free", parse=length_or_free)))
+    grid_points: int = field(default=360, metadata=cli(Option(
+        "--grid-points", f"crank-grid points of the NLP, 8..{MAX_POINTS} (default: {{default}})", type=int)))
+    target_range_deg: float = field(default=80.0, metadata=cli(Option(
+        "--target-range-deg", "rocker swing, deg, in (0, 180] (default: {default:g})", type=finite_float)))
+    lower_mm: float = field(default=100.0, metadata=cli(Option(
+        "--bounds-mm", "link-length box, mm, 0 < LO < HI <= 2000 (default: 100 300)", metavar=("LO", "HI"),
+        nargs=2, type=finite_float, fields=("lower_mm", "upper_mm"))))
     upper_mm: float = 300.0
-    transmission_min_deg: float = 30.0
+    transmission_min_deg: float = field(default=30.0, metadata=cli(Option(
+        "--transmission-deg", "transmission-angle limits, deg (default: 30 150)", metavar=("MIN", "MAX"), nargs=2,
+        type=finite_float, fields=("transmission_min_deg", "transmission_max_deg"))))
     transmission_max_deg: float = 150.0
     # sqp-exchange: where B peaks between grid angles above its limit, the full-grid solvers'
     # own fall-backs (IPOPT from two starts) cannot help and the back-off does; measured on
     # transmission x smoothness, 21 points: 0.92 s against 3.96 s for sqp, the same front
-    solver: Literal[NLP_SOLVERS] = "sqp-exchange"
-    starts: int = 8
-    chains: int = 2
-    seed: int = 0
-    reference_mm: tuple[float, float, float, float] | None = PAPER_LENGTHS_MM
+    solver: Literal[NLP_SOLVERS] = field(default="sqp-exchange", metadata=cli(Option(
+        "--solver", "the NLP solver (default: {default})", choices=NLP_SOLVERS)))
+    starts: int = field(default=8, metadata=cli(Option(
+        "--starts", f"generated starts of each objective's own optimum, 1..{MAX_STARTS} (default: {{default}})",
+        type=int)))
+    chains: int = field(default=2, metadata=cli(Option(
+        "--chains", f"warm-started runs the sweep is cut into (cases of the engine), 1..{MAX_CHAINS} (default: "
+        "{default}; the front depends on it, not on --jobs)", type=int)))
+    seed: int = field(default=0, metadata=cli(Option(
+        "--seed", "seed of the generated starts (default: {default})", type=int)))
+    reference_mm: tuple[float, float, float, float] | None = field(default=PAPER_LENGTHS_MM, metadata=cli(Option(
+        "--reference-mm", "a design to place against the front, four lengths in mm, or 'none' (default: the "
+        f"paper's {' '.join(f'{v:g}' for v in PAPER_LENGTHS_MM)})", metavar="MM", nargs="+", parse=_reference)))
     design: Design = field(default_factory=Design)
     jobs: int | None = None  # None: the number of cores
     scheduler: str | None = None

@@ -394,7 +394,7 @@ CASES = {
         (["--ground-mm", "wide"], ["--ground-mm = 'wide'", "'free'"], "wrong type"),
         (["--reference-mm", "280", "104", "235"], ["--reference-mm = 280 104 235", "four finite lengths"],
          "missing value"),
-        (["--reference-mm", "280", "104", "235", "1e308"], ["reference_mm", "rocker_m", "<= 2 m"], "1e308"),
+        (["--reference-mm", "280", "104", "235", "1e308"], ["--reference-mm = 280 104 235 1e308", "rocker_m", "<= 2 m"], "1e308"),
         (["--target-range-deg=1e308"], ["target_range_deg = 1e+308", "(0, 180]"], "1e308"),
         (["--out", "afile"], ["--out = 'afile'", "not a directory"], "out file"),
         (["--out", "afile/sub/dir"], ["--out = 'afile/sub/dir'", "parent 'afile'"], "out under file"),
