@@ -37,9 +37,11 @@ from formulation.problem import ALL_OBJECTIVES, OBJECTIVE_UNITS, OBJECTIVES, Pro
 from solvers.registry import NLP_SOLVERS  # ipopt, sqp, ipopt-exchange, sqp-exchange (lazy imports)
 
 from .. import engine
+from ..command import Option, cli
 from ..nlp_solvers import process_solvers
 from ..engine.provenance import WHERE_CASES_RUN, settings_digest
 from ..engine.json_data import jsonable
+from ..validate import finite_float
 
 PAPER_SOLVERS = ("de-paper-printed", "de-paper-intended")
 SOLVERS = (*NLP_SOLVERS, "de", *PAPER_SOLVERS)
@@ -94,9 +96,16 @@ def _subset(owner, name, values, allowed):
         raise ValueError(f"{owner}.{name} = {values!r}: expected distinct values from {allowed}")
 
 
+def _variants_of_targets(targets, current) -> tuple:
+    """``--target-range-deg``: one variant per target swing, the rest as the first variant's."""
+    first = current["variants"][0]
+    return tuple(dataclasses.replace(first, name=f"target{t:g}", target_range_deg=t) for t in targets)
+
+
 @dataclass(frozen=True)
 class RobustnessConfig(engine.RunsOnExecutor):
-    """Settings of the robustness study; units in the names. Validated on construction.
+    """Settings of the robustness study; units in the names. Validated on construction. The
+    fields' metadata are the options of ``ankle-design robustness`` (:mod:`studies.command`).
 
     ``starts`` is K, the cases per (objective, solver, variant, generator); ``de_starts``
     (default: ``starts``) the seeds of each DE row, which cost seconds where a start of the
@@ -105,13 +114,27 @@ class RobustnessConfig(engine.RunsOnExecutor):
     say where the cases run and do not change a record.
     """
 
-    objectives: tuple[str, ...] = OBJECTIVES
-    solvers: tuple[str, ...] = SOLVERS
-    starts: int = 20
-    de_starts: int | None = None
-    seed: int = 0
-    generators: tuple[str, ...] = ("sobol",)
-    variants: tuple[Variant, ...] = (Variant(),)
+    objectives: tuple[str, ...] = field(default=OBJECTIVES, metadata=cli(Option(
+        "--objectives", "objectives (default: paper, transmission, torque, compact; smoothness and speed when named)",
+        nargs="+", choices=ALL_OBJECTIVES)))
+    solvers: tuple[str, ...] = field(default=SOLVERS, metadata=cli(Option(
+        "--solvers", "solvers (default: all; the paper's DE only runs on the paper objective)", nargs="+",
+        choices=SOLVERS)))
+    starts: int = field(default=20, metadata=cli(Option(
+        "--starts", f"K, starts per row (default: {{default}}; at most {MAX_STARTS})", type=int)))
+    de_starts: int | None = field(default=None, metadata=cli(Option(
+        "--de-starts", "DE seeds per row (default: --starts)", type=int)))
+    seed: int = field(default=0, metadata=cli(Option(
+        "--seed", "seed of the start generators, first DE seed (default: {default})", type=int)))
+    generators: tuple[str, ...] = field(default=("sobol",), metadata=cli(Option(
+        "--generators", "how the NLP's starts are drawn (default: sobol)", nargs="+", choices=GENERATORS)))
+    # --target-range-deg first: --points then sets the grid of every variant, those it made too
+    variants: tuple[Variant, ...] = field(default=(Variant(),), metadata=cli(
+        Option("--target-range-deg", "one variant per target swing, the other settings as the first variant's "
+               "(default: 80)", metavar="DEG", nargs="+", type=finite_float, parse=_variants_of_targets),
+        Option("--points", f"crank-grid points of every variant (default: {Variant().points})", type=int,
+               parse=lambda points, current: tuple(dataclasses.replace(v, points=points)
+                                                   for v in current["variants"]))))
     perturbation_mm: float = 10.0
     cluster_tol_mm: float = 1.0
     de_maxiter: int = 1000

@@ -222,7 +222,7 @@ CASES = {
         (["--seed", "1", "2"], ["unrecognized arguments: 2"], "extra value"),
         (["--starts", "100000000"], ["starts = 100000000", "1..100000"], "absurd count"),
         (["--starts", "0"], ["starts = 0", "1..100000"], "absurd count"),
-        (["--de-starts", "-1"], ["de_starts = -1", "1..100000"], "absurd count"),
+        (["--de-starts", "-1"], ["--de-starts = -1", "1..100000"], "absurd count"),
         (["--points", "100000000"], ["points = 100000000", "8..3600"], "absurd count"),
         (["--jobs", "0"], ["--jobs = 0", "1..256"], "absurd count"),
         (["--jobs", "100000"], ["--jobs = 100000", "1..256"], "absurd count"),
