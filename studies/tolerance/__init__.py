@@ -58,9 +58,11 @@ from formulation.kinematics import rocker_range
 from formulation.sensitivity import design_sensitivity, exact_per_link_budget, tolerance_budget
 
 from .. import engine
+from ..command import Arguments, Option, cli
+from ..design_options import add_lengths_argument, add_load_arguments, design_from_args
 from ..engine.json_data import jsonable
 from ..engine.provenance import config_digest
-from ..validate import MAX_SEED, check_count, check_range
+from ..validate import MAX_SEED, check_count, check_range, finite_float
 from .sampling import (LINK_NAMES, MAX_TOLERANCE_MM, TORQUE_POINTS, first_order, fo_std,
                        identification, monte_carlo, probability_at_least, sigma_mm, stats, tolerance_for_probability)
 
@@ -76,18 +78,40 @@ MAX_ALLOWED_DEG = 90.0
 TARGETS = {"as-built": "TABLE2_MEAN_DEG", "volunteer": "VOLUNTEER_RANGE_DEG"}
 
 
+def _one_or_four(values, current=None) -> tuple:
+    """``--tolerance-mm``: one tolerance for every link, or four (r1..r4)."""
+    if len(values) not in (1, 4):
+        raise ValueError(f"expected 1 value (all links) or 4 (r1..r4) in mm, got {len(values)}")
+    return tuple(values) * (4 if len(values) == 1 else 1)
+
+
 @dataclass(frozen=True)
 class ToleranceConfig(engine.RunsOnExecutor):
     """One tolerance study. Lengths in mm at this edge; see the module docstring for ranges.
-    ``jobs`` and ``scheduler`` say where the cases run (:class:`studies.engine.Executor`)."""
+    ``jobs`` and ``scheduler`` say where the cases run (:class:`studies.engine.Executor`).
+    The fields' metadata are the options of ``ankle-design tolerance`` (:mod:`studies.command`)."""
 
-    design: Design = field(default_factory=Design)
-    samples: int = 10_000
-    tolerance_mm: tuple = (0.5, 0.5, 0.5, 0.5)
-    distribution: str = "uniform"
-    seed: int = 0
-    clearance_mm: float = 0.0
-    allowed_deg: float = 1.0
+    design: Design = field(default_factory=Design, metadata=cli(
+        Arguments("--lengths", add_lengths_argument), Arguments("--load", add_load_arguments, design_from_args)))
+    samples: int = field(default=10_000, metadata=cli(Option(
+        "--samples", f"Monte Carlo samples, 1..{MAX_SAMPLES} (at the maximum about 6 s and 0.6 GB) (default: "
+        "{default})", type=int)))
+    tolerance_mm: tuple = field(default=(0.5, 0.5, 0.5, 0.5), metadata=cli(Option(
+        "--tolerance-mm", "length tolerance +-T per link, mm, one value for all or four (r1..r4), each in "
+        f"(0, {MAX_TOLERANCE_MM:g}] (default: [0.5])", metavar="T", nargs="+", type=finite_float,
+        parse=_one_or_four)))
+    distribution: str = field(default="uniform", metadata=cli(Option(
+        "--distribution", "length errors uniform on [-T, T], or normal with sigma = T/3 (default: {default})",
+        choices=DISTRIBUTIONS)))
+    seed: int = field(default=0, metadata=cli(Option(
+        "--seed", f"random seed, 0..{MAX_SEED} (default: {{default}})", type=int)))
+    clearance_mm: float = field(default=0.0, metadata=cli(Option(
+        "--clearance-mm", f"radial pin clearance C, mm, in [0, {MAX_CLEARANCE_MM:g}]: each pin adds uniform [-C, C] "
+        "to its link's effective length at each dead centre (default: {default})", metavar="C",
+        type=finite_float)))
+    allowed_deg: float = field(default=1.0, metadata=cli(Option(
+        "--allowed-deg", f"swing tolerance of the budget, +-DEG, in (0, {MAX_ALLOWED_DEG:g}] (default: {{default}})",
+        metavar="DEG", type=finite_float)))
     classes_mm: tuple = TOLERANCE_CLASSES_MM
     jobs: int | None = None  # None: the number of cores (used only with records)
     scheduler: str | None = None
