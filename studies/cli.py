@@ -118,18 +118,6 @@ def _parse(parser: argparse.ArgumentParser, argv):
     return args
 
 
-def prepare_engine_study(module, args):
-    """The ``prepare`` of a study command on the engine that has none of its own: the
-    module's ``config_from_args(args)``, the scheduler reachable, then the output directory
-    (last, so that bad input writes nothing): ``(config, out)``."""
-    from . import engine
-    from .validate import prepare_out_dir
-
-    config = module.config_from_args(args)
-    engine.check_scheduler(args)
-    return config, prepare_out_dir(args.out, "--out")
-
-
 def main(argv=None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser(_command(argv))
@@ -141,7 +129,7 @@ def main(argv=None) -> int:
               else _target(importlib.import_module(args._module)))
     execute = module.run if isinstance(module, Command) else module.execute
     try:
-        prepared = module.prepare(args) if hasattr(module, "prepare") else prepare_engine_study(module, args)
+        prepared = module.prepare(args)
     except ValueError as exc:  # DesignError, ConfigError, UsageError, a config's own check
         print(f"ankle-design {args.command}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
