@@ -143,8 +143,8 @@ def naming_options(error: ValueError, owner: str, given: list) -> str:
         if isinstance(error, FieldError) and error.field in fields and error.option_message:
             return error.for_option(option.key)
     message = " ".join(str(error).split())
-    if any(re.search(rf"(?<![\w-]){re.escape(o.key)}\b", message) for o, *_ in given):
-        return message  # it names the option already (the executor's, the design's)
+    if message.startswith("--"):
+        return message  # it names an option already (the executor's)
     found = []
     for option, fields, typed, values in given:
         for name in fields:
@@ -215,10 +215,9 @@ class Command:
         given = []
         for option, f in self._options():
             changes = option.changes(args, f.name, current)
-            if changes:
-                current.update(changes)
-                given.append((option, tuple(changes), shown(getattr(args, getattr(option, "dest", ""), None)),
-                              changes))
+            current.update(changes)
+            if changes and isinstance(option, Option):  # Arguments name their options themselves
+                given.append((option, tuple(changes), shown(getattr(args, option.dest)), changes))
         for name in ("jobs", "scheduler"):
             if self.on_engine and getattr(args, name, None) is not None:
                 current[name] = getattr(args, name)
