@@ -76,11 +76,11 @@ MODULES_2 = {
     + ["solvers.atomic.*"],
     "studies.patients": [f"studies.patients.{m}.*" for m in ("cohort", "device", "rows")],
     "studies.classical": ["studies.classical.xǁ*"]
-    + [f"studies.classical.x_{f}__mutmut_*" for f in ("_grid", "settings_key", "plan", "case_cost", "family_starts",
-                                                       "solve_case", "run_study")]
+    + [f"studies.classical.x_{f}__mutmut_*" for f in ("check_grid", "settings_key", "plan", "case_cost",
+                                                       "family_starts", "solve_case", "run_study")]
     + [f"studies.classical.outputs.x_{f}__mutmut_*" for f in ("aggregate", "table_rows", "csv_text",
                                                                "published_example")]
-    + [f"studies.classical.cli.x_{f}__mutmut_*" for f in ("_grid_option", "config_from_args")],
+    + [f"studies.classical.cli.x_{f}__mutmut_*" for f in ("_grid_option",)],
     "formulation.time_ratio": ["formulation.time_ratio.*"],
     "ankle_design.web": ["ankle_design.web.*"],
     "studies.build": ["studies.build.*"],
