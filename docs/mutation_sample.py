@@ -79,8 +79,7 @@ MODULES_2 = {
     + [f"studies.classical.x_{f}__mutmut_*" for f in ("check_grid", "settings_key", "plan", "case_cost",
                                                        "family_starts", "solve_case", "run_study")]
     + [f"studies.classical.outputs.x_{f}__mutmut_*" for f in ("aggregate", "table_rows", "csv_text",
-                                                               "published_example")]
-    + [f"studies.classical.cli.x_{f}__mutmut_*" for f in ("_grid_option",)],
+                                                               "published_example")],
     "formulation.time_ratio": ["formulation.time_ratio.*"],
     "ankle_design.web": ["ankle_design.web.*"],
     "studies.build": ["studies.build.*"],
@@ -97,7 +96,7 @@ FILES_2 = {
     "studies.engine": ["studies/engine/records.py", "studies/engine/provenance.py", "studies/engine/batch.py",
                        "studies/engine/json_data.py", "studies/engine/worker.py", "solvers/atomic.py"],
     "studies.patients": ["studies/patients/cohort.py", "studies/patients/device.py", "studies/patients/rows.py"],
-    "studies.classical": ["studies/classical/__init__.py", "studies/classical/outputs.py", "studies/classical/cli.py"],
+    "studies.classical": ["studies/classical/__init__.py", "studies/classical/outputs.py"],
     "formulation.time_ratio": ["formulation/time_ratio.py"],
     "ankle_design.web": ["ankle_design/web/*"],
     "studies.build": ["studies/build/*"],
@@ -113,6 +112,7 @@ TESTS_2 = {
                          "--deselect", "tests/studies/test_patients.py::test_sweep_with_redesign_gives_each_patient_the_device_a_cold_solve_gives",
                          "--deselect", "tests/studies/test_patients.py::test_sweep_heat_maps"],
     "studies.classical": ["tests/studies/test_classical.py", "tests/studies/test_guard_edges.py",
+                          "tests/studies/test_guard_classical_outputs.py",
                           "tests/studies/test_guard_exit_codes.py"],
     "formulation.time_ratio": ["tests/formulation/test_time_ratio.py", "tests/solvers/test_time_ratio_nlp.py",
                                "tests/studies/test_patients_time_ratio.py", "tests/studies/test_guard_edges.py"],

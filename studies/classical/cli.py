@@ -11,18 +11,8 @@ import time
 from .. import engine
 from ..cli import main as cli_main
 from ..command import Command
-from ..validate import FieldError, UsageError
-from . import ClassicalConfig, check_grid, run_study
+from . import ClassicalConfig, run_study
 from .outputs import write_outputs
-
-
-def _grid_option(option: str, values, lo: float, hi: float, lo_open: bool, unit: str) -> tuple:
-    """One grid of values under the option's name, by the config's own check
-    (:func:`studies.classical.check_grid`; ``unit`` "deg": a swing, below ``hi``)."""
-    try:
-        return check_grid("", option, tuple(values), lo, hi, lo_open, hi_open=unit == "deg")
-    except FieldError as exc:
-        raise UsageError(exc.for_option(option)) from None
 
 
 def execute(args, prepared) -> int:

@@ -133,14 +133,19 @@ def test_the_family_starts_run_from_one_end_of_the_family_in_the_box_to_the_othe
 def test_the_grid_options_take_at_most_their_number_of_values():
     """MAX_GRID_VALUES values are a grid; one more is refused naming the option and the limit."""
     from studies.classical import MAX_GRID_VALUES
-    from studies.classical.cli import _grid_option
+    from studies.classical.cli import COMMAND
+    from studies.cli import build_parser
     from studies.validate import UsageError
 
+    def config(values):
+        argv = ["classical", "--swings-deg", *(f"{v:g}" for v in values)]
+        return COMMAND.config_from_args(build_parser("classical").parse_args(argv))
+
     values = [1.0 + k for k in range(MAX_GRID_VALUES)]
-    assert _grid_option("--swings-deg", values, 0.0, 180.0, True, "deg") == tuple(values)
+    assert config(values).swings_deg == tuple(values)
     with pytest.raises(UsageError, match=rf"^--swings-deg: {MAX_GRID_VALUES + 1} values; expected at most "
                                          rf"{MAX_GRID_VALUES}$"):
-        _grid_option("--swings-deg", values + [100.5], 0.0, 180.0, True, "deg")
+        config(values + [100.5])
 
 
 # --- the time ratio of what is not a crank-rocker -----------------------------------------------------
