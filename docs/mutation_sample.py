@@ -105,8 +105,19 @@ FILES_2 = {
     "formulation.population_data": ["formulation/population_data.py"],
 }
 TESTS_2 = {
-    "studies.engine": ["tests/studies/test_engine.py", "tests/studies/test_guard_records.py",
-                       "tests/studies/test_tolerance_engine.py", "tests/studies/test_cohort_device_engine.py"],
+    # the engine's: without the runs on a process pool or a Dask cluster (a mutant that loses a task's
+    # results leaves those waiting until mutmut's time-out, 15 x their time; the pool test of
+    # test_guard_engine_records.py judges that path with a 60 s wait of its own) and the SIGKILL run,
+    # whose engine runs in a subprocess, out of the stats' sight
+    "studies.engine": ["tests/studies/test_guard_engine_records.py", "tests/studies/test_engine.py",
+                       "tests/studies/test_guard_records.py", "tests/studies/test_tolerance_engine.py",
+                       "tests/studies/test_cohort_device_engine.py",
+                       "--deselect", "tests/studies/test_engine.py::test_a_local_process_pool_gives_the_same_records",
+                       "--deselect", "tests/studies/test_engine.py::test_two_studies_on_one_pool_give_each_its_own_records",
+                       "--deselect", "tests/studies/test_engine.py::test_a_dask_local_cluster_gives_the_same_records",
+                       "--deselect", "tests/studies/test_tolerance_engine.py::test_records_or_none_and_one_or_two_processes_give_the_same_result",
+                       "--deselect", "tests/studies/test_tolerance_engine.py::test_sigkill_part_way_then_the_same_command_ends_with_the_uninterrupted_result",
+                       "--deselect", "tests/studies/test_cohort_device_engine.py::test_in_process_records_and_two_processes_give_the_same_device"],
     "studies.patients": ["tests/studies/test_patients.py", "tests/studies/test_patient_cohort.py",
                          "tests/studies/test_cohort_device_engine.py", "tests/studies/test_guard_cohort.py",
                          "tests/studies/test_guard_exit_codes.py", "tests/studies/test_patients_time_ratio.py",
