@@ -1,8 +1,8 @@
 """The engine's records, keys, code version, resume and writes, judged on a study of closed
 forms, so that each check is fast and its expected value is known without the engine.
 
-This module is itself the study the engine runs (``plan``, ``settings_key``, ``solve_case``
-and ``case_cost`` below): each case is a number, its result the number times the config's
+This module is itself the study the engine runs (``plan``, ``settings_key`` and
+``solve_case`` below): each case is a number, its result the number times the config's
 ``scale``, so every record's result is checked against that product. The spawned workers of
 the pool test import this module by its name, as they import a real study. The code
 version is checked on a small tree of packages written here, against a sha256 computed by
@@ -71,10 +71,6 @@ def solve_case(case: Cell, config: TinyConfig, cache: dict) -> dict:
             "positive": np.bool_(case.value > 0), "solve_time_s": 1e-3}
 
 
-def case_cost(case: Cell, config: TinyConfig) -> float:
-    return case.value
-
-
 RECORD_FIELDS = {"study", "case", "name", "status", "error", "traceback", "result", "wall_time_s", "worker",
                  "settings_key", "code_version", "config", "versions"}
 
@@ -87,10 +83,13 @@ def _comparable(outcome) -> list:
 
 def test_each_case_is_one_record_holding_its_closed_form_result_and_its_provenance(tmp_path):
     config = TinyConfig()
+    solved = engine.process_cache(STUDY).get("cases", 0)
     t0 = time.perf_counter()
     outcome = engine.run(STUDY, config, tmp_path)
     elapsed = time.perf_counter() - t0
     assert (outcome.ran, outcome.reused, outcome.failed, outcome.reused_names) == (3, 0, (), ())
+    # the study's cache is this process's, one dict for every case it solves here
+    assert engine.process_cache(STUDY)["cases"] == solved + 3
     assert isinstance(outcome.wall_time_s, float) and 0.0 <= outcome.wall_time_s <= elapsed
     assert sorted(p.name for p in (tmp_path / engine.RECORDS_DIR).iterdir()) == ["cell-0.json", "cell-1.json",
                                                                                   "cell-2.json"]
