@@ -9,6 +9,7 @@ from __future__ import annotations
 import atexit
 import contextlib
 import json
+import multiprocessing
 import os
 import shutil
 import tempfile
@@ -35,6 +36,19 @@ def shared_pool():
         _POOL = SolvePool(2).start()
         atexit.register(_POOL.close)
     return _POOL
+
+
+def _forget_the_parents_pool() -> None:
+    """In a forked process (mutmut tests each mutant in one) the parent's workers and their
+    pipes are not this process's: the first use starts a pool of its own, and the parent's
+    workers are no longer counted among this process's children (``active_children``), so
+    no test here stops or talks to a worker of the process that forked it."""
+    global _POOL
+    _POOL = None
+    multiprocessing.process._children.clear()
+
+
+os.register_at_fork(after_in_child=_forget_the_parents_pool)
 
 
 def make_app(**settings):
