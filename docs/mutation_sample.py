@@ -120,7 +120,8 @@ TESTS_2 = {
     # at load 10-14: a 504 that failed the stats run); test_guard_web_tasks.py judges the build request in process
     "ankle_design.web": ["tests/web/test_web_api.py", "tests/web/test_web_serve.py", "tests/web/test_web_accommodation.py",
                          "tests/web/test_web_security.py", "tests/web/test_web_fuzz.py",
-                         "tests/web/test_web_patient_request.py", "tests/web/test_guard_web_tasks.py"],
+                         "tests/web/test_web_patient_request.py", "tests/web/test_guard_web_tasks.py",
+                         "tests/web/test_guard_web_inputs.py"],
     "studies.build": ["tests/studies/test_build.py", "tests/studies/test_build_cad.py", "tests/studies/test_build_rules.py",
                       "tests/studies/test_build_json.py", "tests/studies/test_guard_edges.py"],
     "studies.accommodation": ["tests/studies/test_accommodation.py", "tests/studies/test_accommodation_check.py",
