@@ -44,3 +44,19 @@ def test_a_redesigns_length_bounds_are_taken_where_the_command_line_takes_them(b
     else:
         with pytest.raises(FieldError, match="more than 0 and at most 2000 mm"):
             check_field("bounds_mm", bounds)
+
+
+def test_the_access_log_names_a_found_asset_and_only_the_pattern_of_a_path_that_names_nothing(caplog):
+    """A found asset is logged by its path; a missing one by its route's pattern, never by the
+    name a client typed (it may hold anything: a patient's name)."""
+    import logging
+
+    from ankle_design.web.app import WebSettings, create_app
+
+    client = create_app(WebSettings(), pool=None).test_client()  # no computation: no workers
+    with caplog.at_level(logging.INFO, logger="ankle_design.web.access"):
+        assert client.get("/static/common.js").status_code == 200
+        assert client.get("/static/Jane-Doe-1961.js").status_code == 404
+    lines = [r.getMessage() for r in caplog.records if r.name == "ankle_design.web.access"]
+    assert lines[0].startswith("GET /static/common.js 200 ")
+    assert lines[1].startswith("GET /static/<path:filename> 404 ") and "Jane" not in caplog.text
