@@ -60,3 +60,42 @@ def test_the_access_log_names_a_found_asset_and_only_the_pattern_of_a_path_that_
     lines = [r.getMessage() for r in caplog.records if r.name == "ankle_design.web.access"]
     assert lines[0].startswith("GET /static/common.js 200 ")
     assert lines[1].startswith("GET /static/<path:filename> 404 ") and "Jane" not in caplog.text
+
+
+@pytest.mark.parametrize("body, field, message", [
+    ({"people": 99}, "people", "people = 99: expected a whole number in 100..20000"),
+    ({"people": 20001}, "people", "people = 20001: expected a whole number in 100..20000"),
+    ({"people": 100.0}, "people", "people = 100.0: expected a whole number in 100..20000"),
+    ({"seed": -1}, "seed", "seed = -1: expected a whole number in 0..4294967295"),
+    ({"seed": 2**32}, "seed", "seed = 4294967296: expected a whole number in 0..4294967295"),
+    ({"design": [280, 104, 235, 164], "cohort_device": {}}, "cohort_device", "design and cohort_device: give one device"),
+])
+def test_the_accommodation_request_refuses_each_side_of_its_limits_saying_what_is_valid(body, field, message):
+    """The share's request: 100 to 20 000 people (a seed is numpy's, 0 to 2**32 - 1), one device."""
+    from ankle_design.web.inputs import InputError
+    from ankle_design.web.population_share import accommodation_values
+
+    with pytest.raises(InputError) as info:
+        accommodation_values(body)
+    e = info.value
+    assert (e.status, e.field, e.message, e.value) == (422, field, message, body[field])
+
+
+def test_the_accommodation_request_takes_its_limits_themselves():
+    from ankle_design.web.population_share import accommodation_values
+
+    for people, seed in ((100, 0), (20000, 2**32 - 1)):
+        got = accommodation_values({"people": people, "seed": seed})
+        assert (got["people"], got["seed"]) == (people, seed)
+        assert got["settings_mm"] == ((280.0, 104.0, 235.0, 164.0),)  # the paper's device by default
+
+
+@pytest.mark.parametrize("host", ["127.0.0.1:8000", "example.org", ""])
+def test_an_origin_of_null_is_refused_whatever_the_host(host):
+    """A page of no site (a sandboxed frame, a file) posts with Origin null; it is refused even
+    where the Host header is empty, whose host part an Origin's empty netloc would match."""
+    from ankle_design.web.auth import cross_origin
+
+    assert cross_origin("POST", {"Origin": "null"}, host) == f"Origin 'null' is not this server ({host})"
+    if host:
+        assert cross_origin("POST", {"Origin": f"http://{host}"}, host) is None  # this server's own page
