@@ -99,3 +99,18 @@ def test_an_origin_of_null_is_refused_whatever_the_host(host):
     assert cross_origin("POST", {"Origin": "null"}, host) == f"Origin 'null' is not this server ({host})"
     if host:
         assert cross_origin("POST", {"Origin": f"http://{host}"}, host) is None  # this server's own page
+
+
+@pytest.mark.parametrize("extra, field, label", [({"redesign": True}, "redesign", "Also design a device for this patient"),
+                                                 ({"design": [280, 104, 235, 164]}, "design", "Custom lengths (mm)")])
+def test_a_cohort_device_is_checked_as_it_is_never_with_a_device_of_its_own(extra, field, label):
+    """On a cohort device the crank holes are the devices checked: a redesign or other lengths
+    with it are refused naming that field, before any work."""
+    from ankle_design.web.inputs import InputError, cohort_device_values
+
+    device = {"common_mm": {"ground": 284.74, "coupler": 300.0, "rocker": 155.89}, "cranks_mm": [50.0, 67.68]}
+    with pytest.raises(InputError) as info:
+        cohort_device_values({**WOMAN, **extra, "cohort_device": device})
+    e = info.value
+    assert (e.status, e.field, e.value) == (422, field, extra[field])
+    assert e.message == f"{label}: not with a cohort device (its crank holes are the devices checked)"
