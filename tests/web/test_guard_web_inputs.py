@@ -114,3 +114,44 @@ def test_a_cohort_device_is_checked_as_it_is_never_with_a_device_of_its_own(extr
     e = info.value
     assert (e.status, e.field, e.value) == (422, field, extra[field])
     assert e.message == f"{label}: not with a cohort device (its crank holes are the devices checked)"
+
+
+def _upload(data: bytes):
+    import io
+
+    from werkzeug.datastructures import FileStorage, MultiDict
+
+    from ankle_design.web.cohort_upload import cohort_patients
+
+    return cohort_patients(MultiDict({"file": FileStorage(io.BytesIO(data), "cohort.csv")}), MultiDict(), 500)
+
+
+def test_a_cohort_file_with_two_bad_rows_names_both_and_one_bad_row_alone():
+    """Rows 2 and 4 (a 9 m height, outside 0.5-2.6 m, and a sex that is neither) are both
+    named, each as its own error; a file with one bad row names that row without a count."""
+    from ankle_design.web.inputs import InputError
+
+    with pytest.raises(InputError) as info:
+        _upload(b"id,sex,height_m,mass_kg\na,female,9,50\nb,male,1.7,70\nc,robot,1.7,70\n")
+    e = info.value
+    assert (e.status, e.field) == (422, "file")
+    assert e.message.startswith("Cohort CSV file: 2 bad rows: row 2, column height_m")
+    assert "; row 4, column sex = 'robot'" in e.message
+    assert [x.message.split(",")[0] for x in e.errors] == ["Cohort CSV file: row 2", "Cohort CSV file: row 4"]
+    with pytest.raises(InputError) as info:
+        _upload(b"id,sex,height_m,mass_kg\na,female,1.6,50\nc,robot,1.7,70\n")
+    assert info.value.message.startswith("Cohort CSV file: row 3, column sex = 'robot'")
+    assert len(info.value.errors) == 1
+
+
+def test_ankle_limits_not_measured_need_the_age_for_the_norm_and_nothing_else():
+    """Not measured, the limits are the published norm of the sex and age band: the age is
+    then required (and only then), the limits not."""
+    from ankle_design.web.patient_request import RequestRefused, read_patient
+
+    body = {"height_m": 1.55, "mass_kg": 50, "sex": "female", "strength_fraction": 0.5,
+            "ankle_limits": "not_measured"}
+    with pytest.raises(RequestRefused) as info:
+        read_patient(body)
+    assert [(x.field, x.message) for x in info.value.errors] == [("age_years", "Age (years): missing.")]
+    assert read_patient({**body, "age_years": 45}).values["plantar_deg"] > 0  # Soucie et al. 2011: ages 20-69
