@@ -155,3 +155,23 @@ def test_ankle_limits_not_measured_need_the_age_for_the_norm_and_nothing_else():
         read_patient(body)
     assert [(x.field, x.message) for x in info.value.errors] == [("age_years", "Age (years): missing.")]
     assert read_patient({**body, "age_years": 45}).values["plantar_deg"] > 0  # Soucie et al. 2011: ages 20-69
+
+
+@pytest.mark.parametrize("given, environment", [("short", None), (None, "short")], ids=["option", "environment"])
+def test_a_short_token_is_refused_before_the_server_binds_from_the_option_or_the_environment(given, environment,
+                                                                                             monkeypatch):
+    """``serve``'s token comes from --token, else $ANKLE_DESIGN_TOKEN; either way a token of
+    fewer than 16 characters is refused before a port is bound. (``prepare`` only binds, it
+    never serves, so this test cannot hang where the refusal is lost.)"""
+    import argparse
+
+    from ankle_design.web import command
+    from studies.validate import UsageError
+
+    monkeypatch.delenv("ANKLE_DESIGN_TOKEN", raising=False)
+    if environment is not None:
+        monkeypatch.setenv("ANKLE_DESIGN_TOKEN", environment)
+    args = argparse.Namespace(host="127.0.0.1", port=0, workers=1, threads=1, time_limit_s=30.0, token=given)
+    with pytest.raises(UsageError, match="^--token: 5 characters; expected at least 16"):
+        prepared = command.prepare(args)
+        prepared.server.close()
