@@ -85,6 +85,33 @@ PREFETCH = {"nlp_vs_de": "studies.compare:reproduce_study",
             "classical": "studies.classical:reproduce_study"}
 
 
+#: Sections run in this process whose NLP pieces :func:`reproduce` starts compiling in the
+#: background at its start (:func:`solvers.compiled.compile_structure_ahead`), while the sections
+#: before them, which solve no NLP, run: section name -> ``"module:function"`` giving
+#: ``[(ProblemConfig, multi_setting)]`` for a ReproduceConfig. Only a first run (an empty cache)
+#: compiles anything; the numbers are the same either way.
+COMPILE_AHEAD = {"patients": "studies.patients.section:compiled_structures",
+                 "tradeoff": "studies.tradeoff.section:compiled_structures"}
+
+
+def compile_ahead(names: Sequence[str], config: ReproduceConfig) -> list:
+    """Queue the background compiles of the pieces of the sections ``names`` that are in
+    :data:`COMPILE_AHEAD`; returns their futures. A section whose structures cannot be listed
+    compiles its own when it runs (and fails there if it must)."""
+    from solvers.compiled import compile_structure_ahead
+
+    futures = []
+    for name in names:
+        if name in COMPILE_AHEAD:
+            try:
+                structures = Section(name, "", COMPILE_AHEAD[name]).resolve()(config)
+            except Exception:
+                continue
+            for problem, multi_setting in structures:
+                futures += compile_structure_ahead(problem, multi_setting)
+    return futures
+
+
 # --- the study: plan -> solve_case -> records -> aggregate -------------------------------------------
 
 @dataclass(frozen=True)
@@ -268,6 +295,7 @@ def reproduce(config: ReproduceConfig, *, only: Sequence[str] | None = None,
     # the heavy sections' studies start now, on the worker processes, and those sections run
     # last, so this process makes the others' figures and tables meanwhile
     prefetch = start_prefetch(PREFETCH, [s.name for s in sections if s.name in stale], config, out_dir, shared)
+    compile_ahead([s.name for s in sections if s.name in stale], config)
     job = JobConfig(config, tuple(only) if only else None, tuple(PREFETCH) if prefetch is not None else (), token)
     try:
         outcome = engine.run(STUDY, job, out_dir, engine.Executor(jobs=1), progress=progress)

@@ -13,7 +13,7 @@ from formulation.patient import (LoadModel, Patient, check_device)
 from .cohort_file import percentile_cohort
 from .device import TABLE_COLUMNS as COHORT_TABLE_COLUMNS
 from .device import TABLE_FORMATS as COHORT_TABLE_FORMATS
-from .device import design_cohort_device, setting_rows
+from .device import design_cohort_device, device_config, setting_rows
 from .rows import CHECK_POINTS, COHORT_CAPTION, REDESIGN_BOUNDS_MM, TEX_COLUMNS, TEX_FORMATS, public_json, check_summary, device_text, flat_row
 from .sweep import DEFAULT_HEIGHTS_M, DEFAULT_MASSES_KG, plot_heat_maps, sweep
 
@@ -49,7 +49,7 @@ def reproduce_section(ctx) -> None:
                lambda stem: plot_heat_maps(heights, masses, grids, "torque_margin", stem,
                                            title="hand-torque margin", dpi=ctx.dpi))
     device = design_cohort_device(percentile_cohort(), REPRODUCE_SETTINGS_DEG, model, design,
-                                  120 if ctx.config.quick else 360, REDESIGN_BOUNDS_MM)
+                                  _device_points(ctx.config), REDESIGN_BOUNDS_MM)
     c, wc = device["common_mm"], device["worst_case"]
     ctx.table("patients_cohort_device", setting_rows(device), COHORT_TABLE_COLUMNS,
               f"One device for the NHANES percentile patients: ground {c['ground']:.2f}, coupler "
@@ -75,3 +75,16 @@ def reproduce_section(ctx) -> None:
                                                                              "max_hand_torque_nm", "max_violation")},
                         "paper_subject": public_json(subject), "min_torque_margin": worst,
                         "sweep_grid": grid, "percentile_rows": len(rows) - 1})
+
+
+def _device_points(rconfig) -> int:
+    return 120 if rconfig.quick else 360
+
+
+def compiled_structures(rconfig) -> list:
+    """The NLP structures this section solves, (problem, multi-setting): the cohort device's,
+    whose pieces ``ankle-design reproduce`` starts compiling at its start."""
+    design = dataclasses.replace(Design(), lengths=rconfig.design.lengths)
+    config = device_config(percentile_cohort(), REPRODUCE_SETTINGS_DEG, LoadModel(), design, _device_points(rconfig),
+                           REDESIGN_BOUNDS_MM)
+    return [(config.problem(), True)]

@@ -96,3 +96,16 @@ def reproduce_section(ctx) -> None:
                        "reference_gap_a": (summary["reference"] or {}).get("gap_a"),
                        "reference_gap_b": (summary["reference"] or {}).get("gap_b")}
     ctx.summary.update(headline)
+
+
+def compiled_structures(rconfig) -> list:
+    """The NLP structures this section solves, (problem, multi-setting): each front's anchors
+    (either objective alone) and its chains (the first under a limit on the second; the
+    limit's value is a parameter, not structure), whose pieces ``ankle-design reproduce``
+    starts compiling at its start."""
+    out = []
+    for objectives in FRONTS:
+        config = section_config(rconfig, objectives)
+        out += [(config.problem(o), False) for o in objectives]
+        out.append((config.problem(objectives[0], limit_value=0.0), False))
+    return out
