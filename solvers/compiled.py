@@ -238,11 +238,16 @@ def compile_structure_ahead(config, multi_setting: bool = False) -> list[Future]
     """Start the compiles a solver of ``config``'s structure will ask for
     (:func:`compile_ahead`): its pieces (:func:`prepared_pieces`), and with ``multi_setting``
     the hand-torque pieces a :class:`~solvers.multi_setting.MultiSettingSolver` adds."""
+    return [f for f in map(compile_ahead, structure_functions(config, multi_setting)) if f is not None]
+
+
+def structure_functions(config, multi_setting: bool = False) -> list[dict]:
+    """The sets of Functions a solver of ``config``'s structure compiles, one library each: its
+    pieces and their maps, and with ``multi_setting`` the hand-torque pieces."""
     from .grid_nlp import pieces
     from .multi_setting_pieces import hand_pieces  # neither imports anything from here
 
-    wanted = [_with_maps(pieces(config), config), *([hand_pieces(config, config.points)] if multi_setting else [])]
-    return [f for f in map(compile_ahead, wanted) if f is not None]
+    return [_with_maps(pieces(config), config), *([hand_pieces(config, config.points)] if multi_setting else [])]
 
 
 def _with_maps(built: dict, config) -> dict:
