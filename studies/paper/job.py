@@ -9,7 +9,8 @@ A study on the engine (:mod:`studies.engine`) whose cases are the report's secti
   its summary and paper-versus-ours rows; its record is ``records/<name>.json`` with those
   and the sha256 of every file it wrote. A section that raises is an error record (with
   the traceback), never a crash of the whole job. The heavy sections' own studies start
-  ahead on one pool (:data:`PREFETCH`) while the others run;
+  ahead on one pool (:data:`PREFETCH`) while the others run, and the NLP pieces of two
+  sections of this process compile in the background from the start (:data:`COMPILE_AHEAD`);
 * **records**: the engine's, reused by a rerun with the same settings (:func:`settings_key`:
   all of :class:`~studies.config.ReproduceConfig` but where the files go, whether the PDF
   is made and where the studies run) and the same code, and only while every file the

@@ -1,7 +1,9 @@
 """The compile cache's sharing (solvers/compiled.py): two processes compiling one library at
 once compile it once, a compile started ahead is waited for and not repeated, one still
-queued is taken off the queue by the solver that needs it first; and the structures
-``ankle-design reproduce`` compiles ahead are those its sections solve.
+queued is taken off the queue by the solver that needs it first; and (slow) the patients and
+tradeoff sections of ``ankle-design reproduce`` on an empty cache compile nothing on the main
+thread, so the structures listed ahead miss none (the other direction, each listed structure
+one the quick run loaded, is in ``tests/studies/test_reproduce.py``).
 
 Each compile is seen through a C compiler wrapper (``$CC``) that logs its arguments and then
 runs the system's compiler, slowly for a source that names ``slow_piece``."""
@@ -61,7 +63,7 @@ def test_two_processes_compiling_one_library_at_once_compile_it_once(tmp_path, c
     wrapper, log = logging_compiler(tmp_path, pause_s=1.5)
     # each process waits for the other to be ready, so both ask for the library inside the
     # first one's compile (1.5 s): without the lock both would compile it
-    program = textwrap.dedent(f"""\
+    program = textwrap.dedent("""\
         import pathlib, sys, time
         import casadi as ca
         from solvers.compiled import compile_pieces
@@ -70,7 +72,7 @@ def test_two_processes_compiling_one_library_at_once_compile_it_once(tmp_path, c
         while not other.exists():
             time.sleep(0.01)
         x = ca.SX.sym("x")
-        fns, ev = compile_pieces({{"shared_piece": ca.Function("shared_piece", [x], [2 * x])}})
+        fns, ev = compile_pieces({"shared_piece": ca.Function("shared_piece", [x], [2 * x])})
         print(ev.mode, float(fns["shared_piece"](3.0)))
         """)
     env = {**os.environ, "CC": str(wrapper), "ANKLE_DESIGN_CACHE": str(cache)}
@@ -124,26 +126,6 @@ def test_an_ahead_compile_that_fails_gives_the_interpreted_pieces_and_why(tmp_pa
     assert future.cancelled() or future.exception() is not None
     assert evaluation.mode == "interpreted" and "exited 3" in evaluation.reason and "no such header" in evaluation.reason
     assert float(fns["broken_piece"](1.5)) == 3.0
-
-
-def test_the_structures_compiled_ahead_are_ones_the_quick_run_loaded(quick_run):
-    """Every library ``reproduce`` compiles ahead for a section (job.COMPILE_AHEAD) is one the
-    job's solvers loaded: a structure listed wrongly (another grid, another objective) would be
-    compiled for nothing while the section compiled its own on the main process's path."""
-    from studies.config import ReproduceConfig
-    from studies.paper import job
-    from studies.paper.context import Section
-
-    _, code, summary = quick_run
-    assert code == 0 and summary["quick"] is True
-    cc = compiled.compiler()
-    listed = []
-    for name, target in job.COMPILE_AHEAD.items():
-        for problem, multi_setting in Section(name, "", target).resolve()(ReproduceConfig(quick=True)):
-            listed += [str(compiled.library_path(compiled.generated_code(f), cc))
-                       for f in compiled.structure_functions(problem, multi_setting)]
-    assert len(listed) >= 3
-    assert set(listed) <= set(compiled._loaded), sorted(set(listed) - set(compiled._loaded))
 
 
 @pytest.mark.slow

@@ -276,3 +276,21 @@ def test_each_prefetched_section_names_a_study_the_engine_can_run(section, tmp_p
     shape = importlib.import_module(study)
     assert all(callable(getattr(shape, hook, None)) for hook in ("plan", "solve_case", "settings_key")), study
     assert shape.plan(config) and Path(data_dir).is_relative_to(tmp_path)
+
+
+def test_the_structures_compiled_ahead_are_ones_the_quick_run_loaded(quick_run):
+    """Every library ``reproduce`` compiles ahead for a section (reproduce.COMPILE_AHEAD) is one the
+    job's solvers loaded: a structure listed wrongly (another grid, another objective) would be
+    compiled for nothing while the section compiled its own on the main process's path."""
+    from solvers import compiled
+
+    _, code, summary = quick_run
+    assert code == 0 and summary["quick"] is True
+    cc = compiled.compiler()
+    listed = []
+    for name, target in reproduce.COMPILE_AHEAD.items():
+        for problem, multi_setting in Section(name, "", target).resolve()(ReproduceConfig(quick=True)):
+            listed += [str(compiled.library_path(compiled.generated_code(f), cc))
+                       for f in compiled.structure_functions(problem, multi_setting)]
+    assert len(listed) >= 3
+    assert set(listed) <= set(compiled._loaded), sorted(set(listed) - set(compiled._loaded))
