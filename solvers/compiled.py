@@ -269,8 +269,14 @@ def _compile(code: tuple[str, str], cc: str, library: Path) -> None:
                 source.write_text(text)
                 objects.append(str(obj))
                 running.append(_start([cc, *flags, "-c", str(source), "-o", str(obj)]))
-        for proc in running:
-            _finish(cc, proc)
+        try:
+            for proc in running:
+                _finish(cc, proc)
+        finally:  # one failed: the other is not left running into the removed folder
+            for proc in running:
+                if proc.poll() is None:
+                    proc.kill()
+                    proc.communicate()
         out = Path(tmp) / library.name
         _finish(cc, _start([cc, "-shared", *objects, "-o", str(out), "-lm"]))
         os.replace(out, library)  # atomic: another process sees the whole file or none
