@@ -90,3 +90,27 @@ def test_a_tree_s_job_runs_that_tree_s_code_from_anywhere(bench, tmp_path, monke
     monkeypatch.chdir(bench.REPO)  # a source tree with its own studies/
     row = bench.run_job(tmp_path / "tree", timeout_s=60)
     assert row["sections"] == {"the stub tree": 0.1} and row["peak_rss_mb"] == 1.0
+
+
+def test_a_run_s_tables_are_checked_against_the_goldens_cell_by_cell(bench, tmp_path):
+    """``tables_differing``: [] when every table is its golden, the name of one whose cell
+    changed, of one missing and of one extra; None without goldens (nothing to check)."""
+    sys.path.insert(0, str(BENCHMARKS.parent / "tests"))
+    try:
+        from table_cells import golden_of
+    finally:
+        sys.path.remove(str(BENCHMARKS.parent / "tests"))
+    from studies.reporting.latex import write_table
+
+    out, golden = tmp_path / "out", tmp_path / "golden"
+    (out / "tables").mkdir(parents=True)
+    golden.mkdir()
+    for name, value in (("alpha", 1.25), ("beta", 2.5)):
+        path = write_table([{"x": value}], [("x", "X")], out / "tables" / f"{name}.tex", "A caption.", f"tab:{name}")
+        (golden / f"{name}.tsv").write_text(golden_of(path), encoding="utf-8")
+    assert bench.tables_differing(out, golden) == []
+    write_table([{"x": 1.26}], [("x", "X")], out / "tables" / "alpha.tex", "A caption.", "tab:alpha")
+    assert bench.tables_differing(out, golden) == ["alpha"]
+    (out / "tables" / "beta.tex").rename(out / "tables" / "gamma.tex")
+    assert bench.tables_differing(out, golden) == ["alpha", "beta", "gamma"]
+    assert bench.tables_differing(out, tmp_path / "none") is None
