@@ -9,7 +9,8 @@ A study on the engine (:mod:`studies.engine`) whose cases are the report's secti
   its summary and paper-versus-ours rows; its record is ``records/<name>.json`` with those
   and the sha256 of every file it wrote. A section that raises is an error record (with
   the traceback), never a crash of the whole job. The heavy sections' own studies start
-  ahead on one pool (:data:`PREFETCH`) while the others run;
+  ahead on one pool (:data:`PREFETCH`) while the others run, and the NLP pieces of two
+  sections of this process compile in the background from the start (:data:`COMPILE_AHEAD`);
 * **records**: the engine's, reused by a rerun with the same settings (:func:`settings_key`:
   all of :class:`~studies.config.ReproduceConfig` but where the files go, whether the PDF
   is made and where the studies run) and the same code, and only while every file the
@@ -83,6 +84,33 @@ SECTIONS: list[Section] = [
 PREFETCH = {"nlp_vs_de": "studies.compare:reproduce_study",
             "robustness": "studies.paper.shared_runs:robustness_study",
             "classical": "studies.classical:reproduce_study"}
+
+
+#: Sections run in this process whose NLP pieces :func:`reproduce` starts compiling in the
+#: background at its start (:func:`solvers.compiled.compile_structure_ahead`), while the sections
+#: before them, which solve no NLP, run: section name -> ``"module:function"`` giving
+#: ``[(ProblemConfig, multi_setting)]`` for a ReproduceConfig. Only a first run (an empty cache)
+#: compiles anything; the numbers are the same either way.
+COMPILE_AHEAD = {"patients": "studies.patients.section:compiled_structures",
+                 "tradeoff": "studies.tradeoff.section:compiled_structures"}
+
+
+def compile_ahead(names: Sequence[str], config: ReproduceConfig) -> list:
+    """Queue the background compiles of the pieces of the sections ``names`` that are in
+    :data:`COMPILE_AHEAD`; returns their futures. A section whose structures cannot be listed
+    compiles its own when it runs (and fails there if it must)."""
+    from solvers.compiled import compile_structure_ahead
+
+    futures = []
+    for name in names:
+        if name in COMPILE_AHEAD:
+            try:
+                structures = Section(name, "", COMPILE_AHEAD[name]).resolve()(config)
+            except Exception:
+                continue
+            for problem, multi_setting in structures:
+                futures += compile_structure_ahead(problem, multi_setting)
+    return futures
 
 
 # --- the study: plan -> solve_case -> records -> aggregate -------------------------------------------
@@ -268,6 +296,7 @@ def reproduce(config: ReproduceConfig, *, only: Sequence[str] | None = None,
     # the heavy sections' studies start now, on the worker processes, and those sections run
     # last, so this process makes the others' figures and tables meanwhile
     prefetch = start_prefetch(PREFETCH, [s.name for s in sections if s.name in stale], config, out_dir, shared)
+    compile_ahead([s.name for s in sections if s.name in stale], config)
     job = JobConfig(config, tuple(only) if only else None, tuple(PREFETCH) if prefetch is not None else (), token)
     try:
         outcome = engine.run(STUDY, job, out_dir, engine.Executor(jobs=1), progress=progress)
