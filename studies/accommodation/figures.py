@@ -83,25 +83,32 @@ def ankle_points(acc) -> dict:
     return {k: np.asarray(v) for k, v in out.items()}
 
 
+def _use_boundary(p, swing: float, use_fraction: float, top_d: float) -> np.ndarray:
+    """D on the use boundary P + D = swing / use_fraction (the top of the plot without one)."""
+    return swing / use_fraction - p if use_fraction > 0 else np.full(len(p), top_d)
+
+
 def _boundaries(ax, swings, mounting: str, use_fraction: float, end_margin_deg: float, p_range, top_d,
                 label: bool = False) -> None:
     """Each setting's range boundary (solid) and use boundary (dashed) on the P x D plane, the
-    band between them (where the setting fits) lightly shaded in the setting's colour."""
+    band between them (where the setting fits) lightly shaded in the setting's colour; no band
+    where the use boundary lies below the range boundary (no one fits there)."""
     p = np.linspace(0.0, p_range[1], 200)
     for k, s in enumerate(swings):
         colour = f"C{k % 10}" if len(swings) > 1 else "k"
-        use = s / use_fraction - p if use_fraction > 0 else np.full(len(p), top_d)
+        use = _use_boundary(p, s, use_fraction, top_d)
         if mounting == "window_centre":
             lower = s + 2 * end_margin_deg - p
             ax.plot(p, lower, "-", color=colour, lw=0.9, label=f"{s:.1f}°: range (solid), use (dashed)" if label
                     else None)
-            ax.fill_between(p, lower, use, color=colour, alpha=0.07, lw=0)
+            ax.fill_between(p, lower, use, where=use >= lower, interpolate=True, color=colour, alpha=0.07, lw=0)
         else:
             edge = s / 2 + end_margin_deg
             ax.plot([edge, edge, p_range[1]], [top_d, edge, edge], "-", color=colour, lw=0.9,
                     label=f"{s:.1f}°: range (solid), use (dashed)" if label else None)
-            inside = p >= edge
-            ax.fill_between(p[inside], edge, np.maximum(use[inside], edge), color=colour, alpha=0.07, lw=0)
+            q = np.linspace(edge, max(edge, p_range[1]), len(p))  # from the range boundary itself
+            top = _use_boundary(q, s, use_fraction, top_d)
+            ax.fill_between(q, edge, top, where=top >= edge, interpolate=True, color=colour, alpha=0.07, lw=0)
         if use_fraction > 0:
             ax.plot(p, use, ls=(0, (4, 2)), color=colour, lw=1.4)
 
