@@ -124,7 +124,9 @@ TESTS_2 = {
     "studies.accommodation": ["tests/studies/test_accommodation.py", "tests/studies/test_accommodation_check.py",
                               "tests/studies/test_accommodation_population.py", "tests/studies/test_accommodation_settings.py",
                               "tests/studies/test_accommodation_uncertainty.py", "tests/studies/test_accommodation_verdicts.py",
-                              "tests/studies/test_accommodation_invariance.py", "tests/studies/test_guard_edges.py"],
+                              "tests/studies/test_accommodation_invariance.py", "tests/studies/test_guard_edges.py",
+                              "tests/studies/test_guard_accommodation_figures.py",
+                              "tests/studies/test_guard_accommodation_outputs.py", "tests/project/test_help_golden.py"],
     "formulation.population_data": ["tests/formulation/test_population.py", "tests/studies/test_accommodation_population.py"],
 }
 

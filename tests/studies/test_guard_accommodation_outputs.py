@@ -1,0 +1,215 @@
+"""The accommodation section of ``ankle-design reproduce``, run in this process on a small
+population, and the outputs beside it, checked against a second path.
+
+* The section (``studies.accommodation.section.reproduce_section``) with 200 people and a
+  few outer draws: its tables, figures, findings and summary against the people.csv files it
+  writes (the share recounted person by person), the crank settings its records hold (their
+  swings from the closed-form dead centres of tests/independent.py), a separate run with
+  Roaas & Andersson's SDs, and the exact program at the default use fraction 0.8 (the same
+  best share as the optimiser's rows).
+* The setting a person uses (``check.setting_used``) against the cohort study's rule
+  (``studies.patients.device.setting_to_use``), ties of swing included.
+* A run keeps no record in memory (a population of 10^6 people does not fit there).
+
+The section's outer draws, curve and people are cut down here (module attributes patched) so
+that it runs in a few seconds; its figures are taken where they would be saved.
+"""
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import independent as ind
+from studies import engine
+from studies.accommodation import AccommodationConfig, check, figures, outputs, run, section
+from studies.accommodation.run import summary_of
+from studies.accommodation.uncertainty import UncertaintyConfig
+from studies.config import ReproduceConfig
+from studies.paper.context import SectionContext
+from studies.patients.device import setting_to_use
+
+PEOPLE, DRAWS = 200, 20
+PAPER_MM = (280.0, 104.0, 235.0, 164.0)
+
+
+class RecordingContext(SectionContext):
+    """A section context that also keeps each table's rows and caption as the section gave them."""
+
+    def table(self, name, rows, columns, caption, float_formats=None, **kw):
+        self.shared.setdefault("rows", {})[name] = (list(rows), list(columns), caption)
+        return super().table(name, rows, columns, caption, float_formats, **kw)
+
+
+@pytest.fixture
+def section_run(tmp_path, monkeypatch):
+    """The quick section on 200 people, 20 outer draws and an 11-swing curve; the figures drawn,
+    not rendered (with the dpi asked for)."""
+    monkeypatch.setattr(section, "SECTION_QUICK_PEOPLE", PEOPLE)
+    monkeypatch.setattr(section, "QUICK_UNCERTAINTY", UncertaintyConfig(draws=DRAWS))
+    monkeypatch.setattr(section, "QUICK_CURVE_DRAWS", DRAWS)
+    monkeypatch.setattr(section, "QUICK_CURVE_DEG", tuple(float(v) for v in range(0, 101, 10)))
+    drawn = {}
+
+    def keep(fig, stem, dpi=150):
+        drawn[Path(stem).name] = (fig, dpi)
+        return [Path(f"{stem}.pdf")]
+
+    monkeypatch.setattr(figures, "save_figure", keep)
+    monkeypatch.setattr(outputs, "save_figure", keep)
+    ctx = RecordingContext("accommodation", ReproduceConfig(quick=True, dpi=23), tmp_path, {})
+    section.reproduce_section(ctx)
+    return ctx, drawn
+
+
+def _people_csv(path):
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def _share_pct(rows) -> float:
+    return 100.0 * sum(r["fitted"] == "pass" for r in rows) / len(rows)
+
+
+def _record_settings(run_dir) -> list:
+    """The crank settings (mm) the records of a run were checked with."""
+    import json
+
+    rec = json.loads(next(Path(run_dir, "records").glob("*.json")).read_text())
+    return rec["config"]["settings_mm"]
+
+
+def _swing_deg(lengths_mm) -> float:
+    return math.degrees(ind.rocker_range_rad(*(v / 1000 for v in lengths_mm)))
+
+
+def test_the_sections_shares_are_the_people_it_wrote_recounted(section_run):
+    ctx, _ = section_run
+    data = ctx.out_dir / "data" / "accommodation"
+    fixed, best = _people_csv(data / "device" / "people.csv"), _people_csv(data / "settings" / "people.csv")
+    assert len(fixed) == len(best) == PEOPLE
+    assert _record_settings(data / "device") == [list(PAPER_MM)]
+    settings_mm = _record_settings(data / "settings")
+    assert len(settings_mm) == 3 and all(s[0] == 280.0 and s[2:] == [235.0, 164.0] for s in settings_mm)
+    name = f"{_swing_deg(PAPER_MM):.1f}°"
+    swings = " / ".join(f"{_swing_deg(s):.1f}" for s in settings_mm)
+    rows, columns, caption = ctx.shared["rows"]["accommodation_shares"]
+    assert dict(columns)["share"] == "Fitted (%)" and dict(columns)["people"] == "n"
+    heads = {r["device"]: r for r in rows if r["device"]}
+    assert heads[f"fixed, {name}"]["share"] == pytest.approx(_share_pct(fixed))
+    assert heads[f"3 settings, {swings}°"]["share"] == pytest.approx(_share_pct(best))
+    assert all(heads[d]["people"] == PEOPLE and heads[d]["group"] == "everyone" for d in heads)
+    # each device's group rows follow it and add up to its people
+    start = [i for i, r in enumerate(rows) if r["device"]] + [len(rows)]
+    for a, b in zip(start[:2], start[1:3]):
+        assert sum(r["people"] for r in rows[a + 1:b]) == PEOPLE
+        assert [r["group"] for r in rows[a + 1:b]] == ["female 20-44", "female 45-69", "male 20-44", "male 45-69"]
+    for r in rows[:start[2]]:  # the left-out parts sum to 100 - fitted
+        assert sum(v for k, v in r.items() if k.startswith("out_")) == pytest.approx(100 - r["share"])
+    assert f"among {PEOPLE} adults" in caption and "280/104/235/164 mm" in caption and "seed 0" in caption
+    tex = (ctx.out_dir / "tables" / "accommodation_shares.tex").read_text()
+    assert f"{_share_pct(fixed):.2f}" in tex and f"{_share_pct(best):.2f}" in tex
+    assert ctx.summary["people"] == PEOPLE and ctx.summary["seed"] == 0
+    assert 100 * ctx.summary["fixed"]["share_fitted"] == pytest.approx(_share_pct(fixed))
+    assert 100 * ctx.summary["best3"]["share_fitted"] == pytest.approx(_share_pct(best))
+    lo, hi = ctx.summary["best3"]["share_ci95"]
+    assert lo < ctx.summary["best3"]["share_fitted"] < hi
+    first, second, third = ctx.items
+    assert first.startswith(f"The configured device fits {_share_pct(fixed):.1f} % of adults")
+    assert second.startswith(f"Three crank holes ({swings}°) fit {_share_pct(best):.1f} %")
+
+
+def test_the_sd_rows_are_a_run_with_roaas_and_anderssons_sds(section_run):
+    ctx, _ = section_run
+    rows, _, _ = ctx.shared["rows"]["accommodation_shares"]
+    settings_mm = _record_settings(ctx.out_dir / "data" / "accommodation" / "settings")
+    want = {}
+    for name, mm in (("fixed", [PAPER_MM]), ("3 settings", settings_mm)):
+        config = AccommodationConfig(people=PEOPLE, seed=0, rom_sd="roaas_andersson",
+                                     settings_mm=tuple(tuple(s) for s in mm))
+        records = [{"result": r} for _, r in engine.solve_here("studies.accommodation.study", config)]
+        want[name] = summary_of(records, config, UncertaintyConfig(draws=10))["share_fitted"]
+    sd_rows = [r for r in rows if "SD 5.8 / 7.5°" in r["device"]]
+    assert [r["device"] for r in sd_rows] == ["fixed, SD 5.8 / 7.5°", "3 settings, SD 5.8 / 7.5°"]
+    assert [r["share"] for r in sd_rows] == pytest.approx([100 * want["fixed"], 100 * want["3 settings"]])
+    assert all(r["inputs"] is None and r["group"] == "everyone" for r in sd_rows)
+    sens = ctx.summary["sensitivity_rom_sd"]
+    assert sens["rom_sd"] == "roaas_andersson"
+    assert sens["fixed"]["share_fitted"] == pytest.approx(want["fixed"])
+    assert sens["best3"]["share_fitted"] == pytest.approx(want["3 settings"])
+    assert f"sampled at {100 * want['fixed']:.2f} %" in ctx.items[2]
+
+
+def test_the_tornado_settings_and_use_fraction_tables_hold_the_summarys_numbers(section_run):
+    ctx, _ = section_run
+    rows, _, caption = ctx.shared["rows"]["accommodation_uncertainty"]
+    devices = [r["device"] for r in rows if r["device"]]
+    assert len(devices) == 2 and devices[0].startswith("fixed, ") and devices[1].startswith("3 settings, ")
+    for part, key in zip(np.split(np.array(rows, dtype=object), [i for i, r in enumerate(rows) if r["device"]][1:]),
+                         ("fixed", "best3")):
+        u = ctx.summary[key]["uncertainty"]
+        assert part[0]["device"].endswith(f"(nominal {100 * u['closed_form_share']:.2f} %)")
+        assert [r["input"] for r in part[:-1]] == [t["input"] for t in u["tornado"]]
+        last = part[-1]
+        assert last["input"] == f"all at once, {DRAWS} draws"
+        assert [last["share_low"], last["share_high"]] == pytest.approx([100 * v for v in u["share_ci95"]])
+    assert f"{DRAWS} draws (seed 0)" in caption
+    settings_rows, _, _ = ctx.shared["rows"]["accommodation_settings"]
+    assert [r["k"] for r in settings_rows] == [1, 2, 3]
+    assert settings_rows[-1]["share"] == pytest.approx(100 * ctx.summary["best3"]["share_fitted"])
+    use_rows, use_columns, _ = ctx.shared["rows"]["accommodation_use_fraction"]
+    assert [c for _, c in use_columns[1:]] == [f"Use {u:g}: fitted (%)" for u in (0.7, 0.8, 0.9)]
+    assert [r["k"] for r in use_rows] == [1, 2, 3, 4, 5]
+    # at the study's own use fraction the exact program over the same candidates gives the optimiser's shares
+    assert [r["u1"] for r in use_rows[:3]] == pytest.approx([r["share"] for r in settings_rows])
+    assert [t["use_fraction"] for t in ctx.summary["by_use_fraction"]] == [0.7, 0.8, 0.9]
+
+
+def test_the_sections_figures_show_its_devices(section_run):
+    ctx, drawn = section_run
+    assert [f["name"] for f in ctx.figures] == ["accommodation_settings_share", "accommodation_share_vs_swing",
+                                                "accommodation_left_out"]
+    assert {name: dpi for name, (_, dpi) in drawn.items()} == dict.fromkeys(
+        ("accommodation_settings_share", "accommodation_share_vs_swing", "accommodation_left_out"), 23)
+    data = ctx.out_dir / "data" / "accommodation"
+    fixed = _people_csv(data / "device" / "people.csv")
+    best = _people_csv(data / "settings" / "people.csv")
+    name = f"{_swing_deg(PAPER_MM):.1f}°"
+    ax_all = drawn["accommodation_share_vs_swing"][0].axes[0]
+    mark = next(ln for ln in ax_all.get_lines() if ln.get_label().startswith(f"configured {name}: "))
+    assert mark.get_xdata()[0] == pytest.approx(_swing_deg(PAPER_MM), abs=1e-6)
+    assert mark.get_ydata()[0] == pytest.approx(_share_pct(fixed))
+    assert list(ax_all.get_lines()[0].get_xdata()) == [float(v) for v in range(0, 101, 10)]
+    planes = drawn["accommodation_left_out"][0].axes
+    left = [sum(r["fitted"] == "fail" for r in rows) for rows in (fixed, best)]
+    assert planes[0].get_title() == f"fixed {name}, everyone: {left[0]} of {PEOPLE} left out"
+    assert planes[5].get_title() == f"3 settings, everyone: {left[1]} of {PEOPLE} left out"
+    k_axis = drawn["accommodation_settings_share"][0].axes[0]
+    assert list(k_axis.get_xticks()) == [1, 2, 3]
+    captions = {f["name"]: f["caption"] for f in ctx.figures}
+    assert f"the configured device ({name})" in captions["accommodation_share_vs_swing"]
+    assert f"Who the configured device ({name}, top)" in captions["accommodation_left_out"]
+
+
+# --- the setting a person uses --------------------------------------------------------------------------
+
+@pytest.mark.parametrize("swings", [(50.0, 50.0, 40.0, 40.0), (40.0, 55.0, 55.0), (62.0, 48.0, 55.0, 48.0, 62.0, 70.0)])
+def test_the_setting_used_is_the_cohort_studys_choice_ties_included(swings):
+    """Of the passing settings the largest swing, and of equal swings the last hole, as
+    studies.patients.device.setting_to_use picks it (max of (swing, index))."""
+    rng = np.random.default_rng(len(swings))
+    overall = rng.random((len(swings), 400)) < 0.6
+    overall[:, 0] = True  # every setting passes: the tie at the largest swing decides
+    used = check.setting_used(overall, swings)
+    for i in range(overall.shape[1]):
+        want = setting_to_use([(s, {"overall": "pass" if overall[k, i] else "fail"}) for k, s in enumerate(swings)])
+        assert used[i] == (-1 if want is None else want)
+
+
+def test_a_run_keeps_no_record_in_memory(tmp_path):
+    acc = run(AccommodationConfig(people=40, block_size=15, check_points=360), tmp_path)
+    assert len(acc.cases) == 3 and not any(acc.outcome.records)
+    assert sum(len(r["result"]["columns"]["sex"]) for r in acc.records()) == 40  # read back from disk
