@@ -144,6 +144,19 @@ def test_each_group_is_drawn_in_its_colour_and_a_missing_group_is_left_out(drawn
             assert _vertices_at(band, x) == pytest.approx([a, b])
 
 
+def test_both_legends_stay_in_the_upper_left_corner_whatever_the_curve(drawn):
+    """A falling curve crowds the upper left, where a legend placed "best" would move away from;
+    the study's legends stay there in both panels, as every figure of the study has them."""
+    falling = {**CURVE, "everyone": {"nominal": np.array([0.90, 0.50, 0.10]),
+                                     "ci95": np.array([[0.85, 0.40, 0.05], [0.95, 0.60, 0.15]])}}
+    figures.plot_share_vs_swing(falling, [("configured 54.5°", 54.5, DEVICE)], "unused")
+    fig = drawn[0][0]
+    fig.canvas.draw()
+    for ax in fig.axes:
+        box, frame = ax.get_legend().get_window_extent(), ax.get_window_extent()
+        assert box.x0 - frame.x0 < 0.1 * frame.width and frame.y1 - box.y1 < 0.1 * frame.height
+
+
 # --- the boundaries on the plane of the ankle limits --------------------------------------------------
 
 def _axes():
@@ -213,6 +226,19 @@ def test_neutral_the_band_starts_at_each_sides_half_swing_and_ends_at_the_use_bo
     fits = (p >= edge) & (d >= edge) & (s >= u * (p + d))
     assert fits.any() and (~fits).any()
     assert np.array_equal(_shaded(band, p, d), fits)
+
+
+def test_the_range_boundary_is_drawn_alike_in_both_mountings_and_thinner_than_the_use_boundary():
+    """One legend entry (the last panel's) stands for the range line of either mounting."""
+    widths = {}
+    for mounting in ("window_centre", "neutral"):
+        ax = _axes()
+        figures._boundaries(ax, [40.0], mounting, 0.5, 1.0, [1.0, 90.0], 60.0, label=True)
+        solid, dashed = ax.get_lines()
+        widths[mounting] = (solid.get_linewidth(), solid.get_linestyle(), dashed.get_linewidth())
+    assert widths["window_centre"] == widths["neutral"]
+    solid_width, style, dashed_width = widths["neutral"]
+    assert style == "-" and solid_width < dashed_width
 
 
 def test_several_settings_take_the_colour_cycle_and_no_use_fraction_draws_no_use_boundary():

@@ -25,9 +25,11 @@ import pytest
 
 import independent as ind
 from studies import engine
-from studies.accommodation import AccommodationConfig, check, figures, outputs, run, section
+from studies.accommodation import AccommodationConfig, check, figures, outputs, run, section, study
 from studies.accommodation.run import summary_of
 from studies.accommodation.uncertainty import UncertaintyConfig
+from studies import cli
+from studies.cli import main
 from studies.config import ReproduceConfig
 from studies.paper.context import SectionContext
 from studies.patients.device import setting_to_use
@@ -153,6 +155,10 @@ def test_the_tornado_settings_and_use_fraction_tables_hold_the_summarys_numbers(
         u = ctx.summary[key]["uncertainty"]
         assert part[0]["device"].endswith(f"(nominal {100 * u['closed_form_share']:.2f} %)")
         assert [r["input"] for r in part[:-1]] == [t["input"] for t in u["tornado"]]
+        for r, t in zip(part[:-1], u["tornado"]):  # each input's two ends, named and in percent
+            assert (r["low"], r["high"]) == (t["low"], t["high"])
+            assert [r["share_low"], r["share_high"], r["spread"]] == pytest.approx(
+                [100 * t["share_low"], 100 * t["share_high"], 100 * t["spread"]])
         last = part[-1]
         assert last["input"] == f"all at once, {DRAWS} draws"
         assert [last["share_low"], last["share_high"]] == pytest.approx([100 * v for v in u["share_ci95"]])
@@ -190,8 +196,79 @@ def test_the_sections_figures_show_its_devices(section_run):
     k_axis = drawn["accommodation_settings_share"][0].axes[0]
     assert list(k_axis.get_xticks()) == [1, 2, 3]
     captions = {f["name"]: f["caption"] for f in ctx.figures}
+    # each caption names what its figure draws: the axes and the legend's entries
+    assert k_axis.get_xlabel() == "crank settings k" and k_axis.get_ylabel() == "people fitted (%)"
+    assert captions["accommodation_settings_share"].startswith(
+        "The best share fitted against the number of crank settings, with its 95 % interval and the upper bound")
+    assert sorted(t.get_text() for t in k_axis.get_legend().get_texts()) == ["best share (95 % CI)", "upper bound"]
     assert f"the configured device ({name})" in captions["accommodation_share_vs_swing"]
     assert f"Who the configured device ({name}, top)" in captions["accommodation_left_out"]
+
+
+# --- the command's options at their edges --------------------------------------------------------------
+
+SMALL = ["--people", "30", "--block-size", "30", "--uncertainty-draws", "10", "--no-figures", "--no-progress"]
+
+
+@pytest.mark.parametrize("argv, option", [(["--jobs", "0"], "--jobs"), (["--jobs", "257"], "--jobs"),
+                                          (["--min-hole-spacing-mm", "-0.5"], "--min-hole-spacing-mm")])
+def test_an_option_past_its_edge_is_refused_naming_it(tmp_path, capsys, argv, option):
+    out = tmp_path / "out"
+    assert main(["accommodation", *SMALL, *argv, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and f"{option} = {argv[1]}" in err, err
+    assert not out.exists()
+
+
+def test_an_out_that_is_a_file_is_refused_naming_out(tmp_path, capsys):
+    out = tmp_path / "taken"
+    out.write_text("a file\n")
+    assert main(["accommodation", *SMALL, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "--out" in err, err
+    assert out.read_text() == "a file\n"
+
+
+@pytest.mark.parametrize("argv", [["--jobs", "1"], ["--jobs", "256"], ["--min-hole-spacing-mm", "0"]])
+def test_an_option_at_its_edge_is_taken(tmp_path, argv):
+    """--jobs 1..256; a hole spacing of 0 mm (no minimum) is valid; the run writes its summary."""
+    out = tmp_path / "out"
+    if argv[0] == "--jobs" and argv[1] == "256":  # taken, but not started: 256 processes for 30 people
+        from studies.accommodation import cli as acc_cli
+
+        args = cli.build_parser("accommodation").parse_args(["accommodation", *SMALL, *argv, "--out", str(out)])
+        assert acc_cli.prepare(args)[0].jobs == 256
+        return
+    assert main(["accommodation", *SMALL, *argv, "--out", str(out)]) == 0
+    assert (out / "accommodation.json").exists()
+
+
+# --- the candidates' intervals, histogrammed ---------------------------------------------------------
+
+def test_the_interval_histograms_by_hand():
+    """Six people's candidate intervals [lo, hi] over m = 6 candidates: the exact histogram
+    counts the non-empty ones; the widened one (the upper bound's) starts each a step lower,
+    down to 0, and keeps an empty interval one step short ([lo - 1, lo - 1]); a person no
+    candidate passes the use criterion for (lo = m) is in neither."""
+    lo = [2, 0, 3, 5, 6, 1]
+    hi = [4, 3, 2, 3, 5, 1]
+    records = [{"result": {"lo": lo[:4], "hi": hi[:4], "rom_deg": [60.0, 40.0, 75.0, 90.0]}},
+               {"result": {"lo": lo[4:], "hi": hi[4:], "rom_deg": [100.0, 50.0]}}]
+    swings = [30.0, 40.0, 50.0, 60.0, 70.0, 80.0]
+    exact, widened, n, other = study.interval_histograms(iter(records), 6, swings, (0.5,))
+    assert n == 6
+
+    def hist(cells):
+        h = np.zeros((6, 6), dtype=np.int64)
+        for a, b in cells:
+            h[a, b] += 1
+        return h
+
+    assert np.array_equal(exact, hist([(2, 4), (0, 3), (1, 1)]))
+    assert np.array_equal(widened, hist([(1, 4), (0, 3), (2, 2), (0, 1)]))
+    # at use 0.5 the first candidate of swing >= 0.5 (P + D): 30, 30, 40, 50, 50, 30 deg -> 0, 0, 1, 2, 2, 0
+    assert list(other) == [0.5]
+    assert np.array_equal(other[0.5], hist([(0, 4), (0, 3), (1, 2), (2, 3), (2, 5), (0, 1)]))
 
 
 # --- the setting a person uses --------------------------------------------------------------------------
