@@ -17,6 +17,7 @@ that it runs in a few seconds; its figures are taken where they would be saved.
 from __future__ import annotations
 
 import csv
+import itertools
 import math
 from pathlib import Path
 
@@ -25,7 +26,7 @@ import pytest
 
 import independent as ind
 from studies import engine
-from studies.accommodation import AccommodationConfig, check, figures, outputs, run, section, study
+from studies.accommodation import AccommodationConfig, check, figures, optimize, outputs, run, section, settings, study, summary
 from studies.accommodation.run import summary_of
 from studies.accommodation.uncertainty import UncertaintyConfig
 from studies import cli
@@ -269,6 +270,30 @@ def test_the_interval_histograms_by_hand():
     # at use 0.5 the first candidate of swing >= 0.5 (P + D): 30, 30, 40, 50, 50, 30 deg -> 0, 0, 1, 2, 2, 0
     assert list(other) == [0.5]
     assert np.array_equal(other[0.5], hist([(0, 4), (0, 3), (1, 2), (2, 3), (2, 5), (0, 1)]))
+
+
+def test_the_optimiser_keeps_the_end_margin_as_the_device_check_does(tmp_path):
+    """With a 4 deg end margin the best 1 and 2 settings are the brute-force best over the
+    candidates each checked on its own with that margin, and the chosen device's own check fits
+    as many (the candidates' intervals must carry the margin, not only the device run)."""
+    margin = 4.0
+    config = AccommodationConfig(people=200, seed=6, check_points=360, end_margin_deg=margin)
+    opt = optimize(config, 2, 2.0, tmp_path, min_spacing_mm=0.0)  # no hole spacing: every pair a candidate
+    table = settings.candidate_table((280.0, 235.0, 164.0), 2.0)
+    people = config.draw(opt["device_run"].cases[0])
+    force, arm = check.person_loads(people, config.load_model)
+
+    def members(end_margin):
+        return np.array([check.check_setting(check.setting_response(table.lengths(j), points=360), people, force,
+                                             arm, "window_centre", 0.8, end_margin)["overall"]
+                         for j in range(len(table))])
+
+    fits = members(margin)
+    assert (members(0.0) & ~fits).any()  # the margin binds on these people
+    for row in opt["rows"]:
+        best = max(int(fits[list(c)].any(axis=0).sum()) for c in itertools.combinations(range(len(table)), row["k"]))
+        assert row["fitted"] == best, row["k"]
+    assert summary(opt["device_run"])["fitted"] == opt["rows"][-1]["fitted"]
 
 
 # --- the setting a person uses --------------------------------------------------------------------------
