@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from formulation.time_ratio import dead_centre_family
+from solvers.result import DesignResult
 from studies.classical import FAMILIES, UNIT, Case, ClassicalConfig, check_grid, family_starts, solve_case
 from studies.classical.outputs import aggregate, example_caption, published_example, table_rows
 from studies.validate import FieldError
@@ -51,7 +52,27 @@ def test_the_unit_time_ratio_record_is_the_closed_form_limit_not_attained():
 def test_an_nlp_record_keeps_no_multipliers():
     record = solve_case(CASE, ClassicalConfig(starts=1), {})
     assert record["attained"] is True and record["kind"] == "nlp"
+    assert (record["starts"], record["successful_starts"]) == (1, 1)
     assert not {"lam_g", "lam_x", "x_opt"} & set(record["extra"])
+
+
+class _FailingSolvers:
+    """A solver cache whose solver ends every start unverified (what the record of a cell
+    without a verified design must say; the solvers' own failures are tested in tests/solvers)."""
+
+    def get(self, problem, name):
+        return self
+
+    def solve(self, x0, config, design):
+        return DesignResult(solver="ipopt", objective="transmission", x=tuple(x0), fun=3.5, success=False,
+                            converged=False, status="Maximum_Iterations_Exceeded", message="stopped", nit=3000,
+                            nfev=1, wall_time_s=0.0, max_violation=0.25)
+
+
+def test_a_cell_whose_starts_all_fail_has_no_deviation_and_counts_no_successful_start():
+    record = solve_case(CASE, ClassicalConfig(starts=2), {"solvers": _FailingSolvers()})
+    assert (record["attained"], record["deviation_deg"], record["starts"], record["successful_starts"]) == (
+        False, None, 2, 0)
 
 
 def _record(swing, q, stroke, deviation=None, attained=False, on_box=(), kind="nlp"):
@@ -59,6 +80,15 @@ def _record(swing, q, stroke, deviation=None, attained=False, on_box=(), kind="n
             "result": {"kind": kind, "deviation_deg": deviation, "attained": attained,
                        "lengths_mm": [100.0, 30.0, 90.0, 70.0] if attained else None, "on_box": list(on_box),
                        "status": "solved" if attained else "failed"}}
+
+
+def test_a_case_that_raised_is_an_error_and_the_records_after_it_still_count():
+    failed = {"case": {"swing_deg": 40.0, "time_ratio": 1.2, "stroke": "with-crank"}, "status": "error",
+              "error": "ValueError: boom"}
+    summary = aggregate([failed, _record(50.0, 1.2, "with-crank", 12.5, True)],
+                        ClassicalConfig(swings_deg=(40.0, 50.0), time_ratios=(1.2,)))
+    assert summary["errors"] == ["swing40-q1.2000-with-crank"]
+    assert [(c["swing_deg"], c["deviation_deg"]) for c in summary["cells"]] == [(50.0, 12.5)]
 
 
 def test_cells_without_a_verified_design_are_listed_and_named():
