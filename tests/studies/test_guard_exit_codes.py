@@ -9,7 +9,8 @@ swings that far); DE stopped after one generation; a design whose swing, driven 
 prototype's measured 84 deg, leaves the crank-rocker region (280/100/180/201 mm, its Grashof
 margin 1 mm); an ankle window of 89 + 89 deg (a 160 deg target swing); a 170 deg setting of
 the cohort device; the classical cell of a 179.9 deg swing at Q = 5 (IPOPT's iteration limit);
-a report design with a 10 mm crank (the build pack refuses holes closer than 12 mm).
+a report design with a 115 mm crank (its transmission angle, 44.6-163.5 deg, outside the build's
+30-150 deg: refused before the build's layer-stack search, whose own refusal is test_build's).
 """
 from __future__ import annotations
 
@@ -86,7 +87,7 @@ CASES = {
     "reproduce-done": (["reproduce", "--quick", "--only", "prototype", "--no-pdf", "--no-progress", "--out", "{out}"],
                        0, ""),
     "reproduce-section-refused": (["reproduce", "--quick", "--only", "build", "--no-pdf", "--no-progress", "--config",
-                                   "{dir}/crank10.toml", "--out", "{out}"], 1, "section build failed"),
+                                   "{dir}/crank115.toml", "--out", "{out}"], 1, "section build failed"),
     "reproduce-bad": (["reproduce", "--only", "nosuch", "--out", "{out}"], 2, "--only nosuch"),
 }
 
@@ -104,7 +105,7 @@ def test_the_exit_code_of_every_study_command(case, tmp_path):
     argv, code, says = CASES[case]
     (tmp_path / "ok.csv").write_text(PATIENTS_CSV)
     (tmp_path / "stiff.csv").write_text(PATIENTS_CSV + STIFF_PATIENT)
-    (tmp_path / "crank10.toml").write_text("[design.lengths]\ncrank_m = 0.010\n")
+    (tmp_path / "crank115.toml").write_text("[design.lengths]\ncrank_m = 0.115\n")
     (tmp_path / "ipopt_and_de.toml").write_text("paper_readings = false\nband_reference = false\nexchange = false\n")
     argv = [a.format(out=tmp_path / "out", dir=tmp_path) for a in argv]
     proc = subprocess.run([sys.executable, "-m", "studies.cli", *argv], capture_output=True, text=True, timeout=600)
