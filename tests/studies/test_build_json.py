@@ -50,8 +50,11 @@ def crank_pivots(pack, summary):
 @pytest.fixture(scope="module")
 def accommodation(tmp_path_factory):
     out = tmp_path_factory.mktemp("acc")
+    # candidate swings 2 deg apart (the default's 0.1 deg gives 20 times the candidates) and
+    # no figures: what the build reads is the device and its K-setting rows, whatever they are
     code, printed, err = run("accommodation", "--optimize-settings", "3", "--people", "400", "--out",
-                             str(out / "run"), "--json")
+                             str(out / "run"), "--json", "--candidate-step-deg", "2", "--no-figures",
+                             "--jobs", "1", "--no-progress")
     assert code == 0, err
     path = out / "accommodation.json"
     path.write_text(printed)
