@@ -368,9 +368,11 @@ CASES = {
         (["--layers", "0", "0", "1", "2", "--out", "fresh"], ["--layers", "O2", "different planes"], "inconsistent"),
         (["--design", "280", "104", "235", "50", "--out", "fresh"], ["--design = 280 104 235 50",
                                                                     "not a crank-rocker"], "not a crank-rocker"),
-        (["--out", "afile"], ["--out = 'afile'", "not a directory"], "out file"),
-        (["--out", "afile/sub/dir"], ["--out = 'afile/sub/dir'", "parent 'afile'"], "out under file"),
-        (["--out", "/proc/x"], ["--out = '/proc/x'", "cannot create"], "out uncreatable"),
+        # the device is built before --out is looked at: at the least clearance grid, 360
+        (["--points", "360", "--out", "afile"], ["--out = 'afile'", "not a directory"], "out file"),
+        (["--points", "360", "--out", "afile/sub/dir"], ["--out = 'afile/sub/dir'", "parent 'afile'"],
+         "out under file"),
+        (["--points", "360", "--out", "/proc/x"], ["--out = '/proc/x'", "cannot create"], "out uncreatable"),
     ],
     "serve": [  # more (a short token, a port in use, a token beyond loopback) in tests/web/test_web_serve.py
         (["--port"], ["--port", "expected one argument"], "missing value"),
