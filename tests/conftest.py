@@ -56,19 +56,84 @@ def pytest_configure(config):
     # run, so that the run can be repeated from the line printed at its end.
     if not settings.default.derandomize and config.getoption("--hypothesis-seed") is None:
         config.option.hypothesis_seed = str(random.SystemRandom().randrange(2**32))
+    # xdist (3.7 on) sends the groups with the most tests first; keep the order set by
+    # pytest_collection_modifyitems, the longest first
+    if getattr(config.option, "loadscopereorder", None):
+        config.option.loadscopereorder = False
 
 
-#: The test files that read one session-scoped fixture (the quick reproduce run, a minute of
-#: work) run on one xdist worker, so it is built once; every other file is a group of its own.
-#: A file's tests stay together on one worker, so its module-scoped fixtures (a browser, a
-#: live server) are built once too.
-XDIST_GROUPS = {name: "quick_run" for name in
-                ("test_reproduce.py", "test_reproduce_golden.py", "test_reproduce_resume.py")}
+#: Where the default run's wall time goes is the two workers' share of the work, so tests are
+#: grouped for xdist (``--dist loadgroup``) by what they share, not by file: the tests that read
+#: one of the project's module-, class- or session-scoped fixtures (a browser, a live server, a
+#: CasADi build, the session's quick reproduce run) run on one worker, so that it is built once;
+#: every other test is a work unit of its own, which either worker takes when it is free.
+TESTS_DIR = Path(__file__).resolve().parent
+
+#: The groups and tests to start first, longest first (BENCHMARKS.md "The test suite" has their
+#: seconds): a long unit started last keeps one worker busy while the other has nothing left.
+#: The rest keep their collection order. A name here that no longer exists costs nothing.
+LONGEST_FIRST = (
+    "quick_run",  # `reproduce --quick` once, then its 37 tests, among them a killed and resumed job
+    "tests/web/test_web_pages.py",
+    "tests/studies/test_build_cad.py",
+    "tests/web/test_web_browser.py",
+    "tests/studies/test_guard_exit_codes.py::test_the_exit_code_of_every_study_command[sweep-redesign-fails]",
+    "tests/studies/test_tolerance_engine.py::test_sigkill_part_way",
+    "tests/studies/test_robustness.py::test_sigkill_part_way",
+    "tests/studies/test_build_json.py",
+    "tests/studies/test_patients.py::test_sweep_with_redesign",
+    "tests/studies/test_engine.py",
+    "tests/project/test_api.py",
+    "tests/solvers/test_verify_fast.py",
+)
+
+
+def _shared_fixtures(item) -> set:
+    """The project's fixtures wider than one test that ``item`` reads (tests/ only: pytest's
+    own session fixtures, tmp_path_factory and the like, are cheap and shared by all)."""
+    names = set()
+    for name, defs in getattr(item, "_fixtureinfo").name2fixturedefs.items():
+        fixture = defs[-1]
+        source = Path(getattr(fixture.func, "__code__", None).co_filename) if hasattr(fixture.func, "__code__") \
+            else None
+        if fixture.scope != "function" and source is not None and TESTS_DIR in source.parents:
+            names.add(name if fixture.scope == "session" else f"{item.path.name}:{name}")
+    return names
+
+
+def xdist_group_of(item) -> str | None:
+    """The item's xdist group: "quick_run" for the tests of the session's quick run; its file
+    for a test that reads a module- or class-scoped fixture of the project; None (a unit of its
+    own) for the rest."""
+    shared = _shared_fixtures(item)
+    if "quick_run" in shared:
+        return "quick_run"
+    return item.path.relative_to(TESTS_DIR.parent).as_posix() if shared else None
+
+
+def _start_rank(group: str | None, nodeid: str) -> int:
+    for rank, name in enumerate(LONGEST_FIRST):
+        if group == name or nodeid.startswith(name):
+            return rank
+    return len(LONGEST_FIRST)
 
 
 def pytest_collection_modifyitems(config, items):
+    groups = {}
     for item in items:
-        item.add_marker(pytest.mark.xdist_group(XDIST_GROUPS.get(item.path.name, item.path.name)))
+        group = xdist_group_of(item)
+        if group is not None:
+            item.add_marker(pytest.mark.xdist_group(group))
+        groups[item.nodeid] = group
+    # a group starts at the rank of its earliest-ranked test; the same order on every worker
+    rank_of_group = {}
+    for item in items:
+        group = groups[item.nodeid]
+        if group is not None:
+            rank_of_group[group] = min(rank_of_group.get(group, len(LONGEST_FIRST)), _start_rank(group, item.nodeid))
+    position = {item.nodeid: k for k, item in enumerate(items)}
+    items.sort(key=lambda item: (rank_of_group[groups[item.nodeid]] if groups[item.nodeid] is not None
+                                 else _start_rank(None, item.nodeid), position[item.nodeid]))
 
 
 def pytest_terminal_summary(terminalreporter, exitstatus, config):
