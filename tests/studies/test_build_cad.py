@@ -14,7 +14,6 @@ import struct
 import subprocess
 import sys
 
-import build123d  # the test extra installs it: never skipped
 import numpy as np
 import pytest
 
@@ -30,6 +29,10 @@ HAND = (0.0, 300.0)
 
 @pytest.fixture(scope="module")
 def cad(tmp_path_factory):
+    # build123d (in the test extra: never skipped) is imported by the tests that use it, not at
+    # collection: its 5-6 s of import would be paid by every xdist worker
+    import build123d
+
     b = build(BuildConfig(crank_deg=CRANK_DEG, clearance_points=360))
     files, report = cad_files(b)
     out = tmp_path_factory.mktemp("cad")
@@ -46,6 +49,8 @@ def test_the_step_holds_every_part_of_the_bom(cad):
     labels = sorted(cad["solids"])
     assert labels == sorted(name.replace(" ", "_") for r in rows for name in r["solids"])
     assert sum(r["quantity"] for r in rows) == len(labels) == cad["report"]["solids"]
+    import build123d
+
     assert all(isinstance(s, build123d.Solid) for s in cad["solids"].values())
 
 
@@ -83,6 +88,8 @@ PIVOTS = {"crank": (0.0, 0.0), "rocker": (280.0, 0.0), "handle": HAND}  # each t
 def motion(body, theta):
     """The rigid motion (dx, dy, rotation deg about the origin, then the shift) taking a solid of
     ``body`` from its pose at CRANK_DEG to its pose at ``theta``."""
+    import build123d
+
     x0, y0, a0 = poses(CRANK_DEG)[body]
     x1, y1, a1 = poses(theta)[body]
     return build123d.Location((x1, y1, 0), (0, 0, a1)) * build123d.Location((x0, y0, 0), (0, 0, a0)).inverse()
@@ -173,6 +180,8 @@ def test_every_pair_whose_boxes_meet_has_zero_common_volume_at_72_crank_angles(c
 def test_the_solid_check_sees_an_overlap(cad):
     """The same common-volume test on the coupler moved 3 mm toward the rocker's plane is not
     zero against the rocker or the washer between them: the check can fail."""
+    import build123d
+
     coupler = build123d.Pos(0, 0, 3.0) * cad["solids"]["coupler"]
     assert common_volume_mm3(coupler, cad["solids"]["rocker"]) > 0
     assert cad["report"]["solids_collide"] is False and cad["report"]["solid_clearance"]
