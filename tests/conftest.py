@@ -91,12 +91,12 @@ LONGEST_FIRST = (
 def _shared_fixtures(item) -> set:
     """The project's fixtures wider than one test that ``item`` reads (tests/ only: pytest's
     own session fixtures, tmp_path_factory and the like, are cheap and shared by all)."""
+    info = getattr(item, "_fixtureinfo", None)  # None for an item that is not a test function
     names = set()
-    for name, defs in getattr(item, "_fixtureinfo").name2fixturedefs.items():
+    for name, defs in (info.name2fixturedefs.items() if info is not None else ()):
         fixture = defs[-1]
-        source = Path(getattr(fixture.func, "__code__", None).co_filename) if hasattr(fixture.func, "__code__") \
-            else None
-        if fixture.scope != "function" and source is not None and TESTS_DIR in source.parents:
+        code = getattr(fixture.func, "__code__", None)
+        if fixture.scope != "function" and code is not None and TESTS_DIR in Path(code.co_filename).parents:
             names.add(name if fixture.scope == "session" else f"{item.path.name}:{name}")
     return names
 
