@@ -119,8 +119,13 @@ TESTS_2 = {
     "ankle_design.web": ["tests/web/test_web_api.py", "tests/web/test_web_serve.py", "tests/web/test_web_accommodation.py",
                          "tests/web/test_build_web.py", "tests/web/test_web_security.py", "tests/web/test_web_fuzz.py",
                          "tests/web/test_web_patient_request.py"],
+    # without test_build_json's two accommodation-study tests (the study run for a device file, ~1 min; the
+    # same format and paths judged in-process by test_guard_build_rules2) and test_guard_edges (no build code)
     "studies.build": ["tests/studies/test_build.py", "tests/studies/test_build_cad.py", "tests/studies/test_build_rules.py",
-                      "tests/studies/test_build_json.py", "tests/studies/test_guard_edges.py"],
+                      "tests/studies/test_build_json.py", "tests/studies/test_guard_build_text.py",
+                      "tests/studies/test_guard_build_rules2.py",
+                      "--deselect", "tests/studies/test_build_json.py::test_the_accommodation_device_has_one_crank_hole_per_setting",
+                      "--deselect", "tests/studies/test_build_json.py::test_an_accommodation_optimisers_k_setting_device"],
     "studies.accommodation": ["tests/studies/test_accommodation.py", "tests/studies/test_accommodation_check.py",
                               "tests/studies/test_accommodation_population.py", "tests/studies/test_accommodation_settings.py",
                               "tests/studies/test_accommodation_uncertainty.py", "tests/studies/test_accommodation_verdicts.py",
