@@ -120,6 +120,7 @@ TESTS_2 = {
     "studies.patients": ["tests/studies/test_patients.py", "tests/studies/test_patient_cohort.py",
                          "tests/studies/test_cohort_device_engine.py", "tests/studies/test_guard_cohort.py",
                          "tests/studies/test_guard_exit_codes.py", "tests/studies/test_patients_time_ratio.py",
+                         "tests/studies/test_guard_patients_rows.py",
                          "--deselect", "tests/studies/test_patients.py::test_sweep_with_redesign_gives_each_patient_the_device_a_cold_solve_gives",
                          "--deselect", "tests/studies/test_patients.py::test_sweep_heat_maps"],
     "studies.classical": ["tests/studies/test_classical.py", "tests/studies/test_guard_edges.py",
@@ -146,7 +147,8 @@ TESTS_2 = {
                               "tests/studies/test_accommodation_invariance.py", "tests/studies/test_guard_edges.py",
                               "tests/studies/test_guard_accommodation_figures.py",
                               "tests/studies/test_guard_accommodation_outputs.py", "tests/project/test_help_golden.py"],
-    "formulation.population_data": ["tests/formulation/test_population.py", "tests/studies/test_accommodation_population.py"],
+    "formulation.population_data": ["tests/formulation/test_population.py", "tests/studies/test_accommodation_population.py",
+                                    "tests/formulation/test_guard_population_data.py"],
 }
 
 
