@@ -46,10 +46,13 @@ class Section:
     fn: Callable | str
 
     def resolve(self) -> Callable:
-        if callable(self.fn):
-            return self.fn
-        module, _, attr = self.fn.partition(":")
-        return getattr(importlib.import_module(module), attr)
+        return self.fn if callable(self.fn) else resolve(self.fn)
+
+
+def resolve(target: str) -> Callable:
+    """The function ``"module:function"`` names (a section's, a prefetch's, a compile-ahead's)."""
+    module, _, attr = target.partition(":")
+    return getattr(importlib.import_module(module), attr)
 
 
 def claim_name(shared: dict, kind: str, name: str) -> None:
@@ -191,9 +194,8 @@ def start_prefetch(prefetch: Mapping[str, str], names: Sequence[str], config: Re
     for name in names:
         if name not in prefetch:
             continue
-        module, _, attr = prefetch[name].partition(":")
         try:
-            studies.append(getattr(importlib.import_module(module), attr)(config, out_dir))
+            studies.append(resolve(prefetch[name])(config, out_dir))
         except Exception:  # the section itself will run it, and fail there with the error
             return None
         sections.append(name)

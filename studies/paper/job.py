@@ -42,7 +42,7 @@ from solvers.atomic import remove_partial_files
 from ..engine.provenance import file_digest, settings_digest, versions
 from ..reporting import latex
 from ..reporting.report import CompileStatus, compile_report, write_report, write_summary
-from .context import TABLES_DIR, Section, SectionContext, start_prefetch
+from .context import TABLES_DIR, Section, SectionContext, resolve, start_prefetch
 from .sections import (kinematics_section, lengths_text, load_text, mechanism_section, prototype_section,
                        statics_section, stress_section)
 
@@ -105,7 +105,7 @@ def compile_ahead(names: Sequence[str], config: ReproduceConfig) -> list:
     for name in names:
         if name in COMPILE_AHEAD:
             try:
-                structures = Section(name, "", COMPILE_AHEAD[name]).resolve()(config)
+                structures = resolve(COMPILE_AHEAD[name])(config)
             except Exception:
                 continue
             for problem, multi_setting in structures:
