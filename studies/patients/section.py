@@ -48,8 +48,7 @@ def reproduce_section(ctx) -> None:
                "71 / 33 N m for men / women at full strength). Triangles: NHANES 5th/50th/95th percentile.",
                lambda stem: plot_heat_maps(heights, masses, grids, "torque_margin", stem,
                                            title="hand-torque margin", dpi=ctx.dpi))
-    device = design_cohort_device(percentile_cohort(), REPRODUCE_SETTINGS_DEG, model, design,
-                                  _device_points(ctx.config), REDESIGN_BOUNDS_MM)
+    device = design_cohort_device(*_device_inputs(ctx.config))
     c, wc = device["common_mm"], device["worst_case"]
     ctx.table("patients_cohort_device", setting_rows(device), COHORT_TABLE_COLUMNS,
               f"One device for the NHANES percentile patients: ground {c['ground']:.2f}, coupler "
@@ -77,14 +76,16 @@ def reproduce_section(ctx) -> None:
                         "sweep_grid": grid, "percentile_rows": len(rows) - 1})
 
 
-def _device_points(rconfig) -> int:
-    return 120 if rconfig.quick else 360
+def _device_inputs(rconfig) -> tuple:
+    """(patients, settings, load model, base design, crank points, length bounds) of the
+    section's one device for the percentile patients: what it designs, and what
+    :func:`compiled_structures` compiles ahead for."""
+    design = dataclasses.replace(Design(), lengths=rconfig.design.lengths)
+    return (percentile_cohort(), REPRODUCE_SETTINGS_DEG, LoadModel(), design, 120 if rconfig.quick else 360,
+            REDESIGN_BOUNDS_MM)
 
 
 def compiled_structures(rconfig) -> list:
     """The NLP structures this section solves, (problem, multi-setting): the cohort device's,
     whose pieces ``ankle-design reproduce`` starts compiling at its start."""
-    design = dataclasses.replace(Design(), lengths=rconfig.design.lengths)
-    config = device_config(percentile_cohort(), REPRODUCE_SETTINGS_DEG, LoadModel(), design, _device_points(rconfig),
-                           REDESIGN_BOUNDS_MM)
-    return [(config.problem(), True)]
+    return [(device_config(*_device_inputs(rconfig)).problem(), True)]
