@@ -51,9 +51,9 @@ KINEMATIC_DESIGN = Design(load=ExternalLoad(force_n=1.0))
 BOX_TOLERANCE_MM = 1e-6
 
 
-def check_grid(owner: str, name: str, values, lo: float, hi: float, lo_open: bool, hi_open: bool = False) -> tuple:
+def check_grid(owner: str, name: str, values, lo: float, hi: float, lo_open: bool, hi_open: bool = False) -> None:
     """A grid of swings or time ratios: 1..MAX_GRID_VALUES distinct finite numbers in
-    [lo, hi] (``lo_open``, ``hi_open``: without that end), as floats. Else FieldError naming
+    [lo, hi] (``lo_open``, ``hi_open``: without that end). Else FieldError naming
     ``owner.name`` and the values, and for the option that set them the value refused."""
     def refuse(message, option_message):
         raise FieldError(f"{owner}.{name}{message}", name, "{option}" + option_message)
@@ -76,7 +76,6 @@ def check_grid(owner: str, name: str, values, lo: float, hi: float, lo_open: boo
                    f" = {v:g}: expected values in {valid}")
     if len(set(values)) != len(values):
         refuse(f" = {values!r}: values repeat", f" = {shown}: values repeat")
-    return tuple(float(v) for v in values)
 
 
 @dataclass(frozen=True)
