@@ -32,6 +32,7 @@ import numpy as np
 import pytest
 
 import independent as ind
+from kill_run import kill_after
 from formulation.design import Design, LinkLengths
 from formulation.kinematics import paper_form
 from formulation.patient import LoadModel, Patient, check_device
@@ -166,20 +167,12 @@ def test_sigkill_part_way_then_the_same_command_ends_with_the_uninterrupted_outp
     killed = tmp_path / "killed"
     command = [sys.executable, "-m", "studies.cli", "accommodation", *KILL_ARGS, "--out", str(killed)]
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    proc = subprocess.Popen(command, cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            start_new_session=True)
     records = killed / "records"
 
     def written():
         return [p for p in records.glob("*.json") if not p.name.startswith(".")] if records.is_dir() else []
 
-    deadline = time.monotonic() + 120
-    while len(written()) < 3:
-        assert proc.poll() is None, "the run ended before it could be killed"
-        assert time.monotonic() < deadline
-        time.sleep(0.01)
-    os.killpg(proc.pid, signal.SIGKILL)
-    assert proc.wait(timeout=60) == -signal.SIGKILL
+    assert kill_after(command, written, 3, deadline_s=120, cwd=ROOT, env=env) == -signal.SIGKILL
     finished = len(written())
     assert 3 <= finished < 100 and not (killed / "people.csv").exists()
     rerun = subprocess.run(command, cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)

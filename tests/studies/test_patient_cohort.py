@@ -7,12 +7,9 @@ from __future__ import annotations
 import csv
 import io
 import json
-import os
 import random
-import signal
 import subprocess
 import sys
-import time
 from contextlib import redirect_stdout
 from pathlib import Path
 
@@ -24,6 +21,7 @@ from studies.patients import cohort as patient_cohort
 from studies.cli import main
 from studies.patients.cohort import CohortStudyConfig
 from studies.patients.rows import CHECK_POINTS, check_summary
+from kill_run import kill_after
 from table_cells import table_cells
 
 HEADER = "id,sex,height_m,mass_kg,plantar_deg,dorsi_deg,strength_fraction"
@@ -165,20 +163,12 @@ def test_sigkill_part_way_then_the_same_command_ends_with_the_uninterrupted_json
     whole = tmp_path / "whole"
     subprocess.run(_command(cohort, whole), check=True, capture_output=True, timeout=600)
     killed = tmp_path / "killed"
-    proc = subprocess.Popen(_command(cohort, killed), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            start_new_session=True)
     records = killed / "records"
 
     def written():
         return [p for p in records.glob("*.json") if not p.name.startswith(".")] if records.is_dir() else []
 
-    deadline = time.monotonic() + 300
-    while len(written()) < 3:
-        assert proc.poll() is None, "the run ended before it could be killed"
-        assert time.monotonic() < deadline
-        time.sleep(0.02)
-    os.killpg(proc.pid, signal.SIGKILL)
-    proc.wait(timeout=60)
+    kill_after(_command(cohort, killed), written, 3, deadline_s=300, poll_s=0.02)
     finished = len(written())
     assert 3 <= finished < 100 and not (killed / "patients.json").exists()
     rerun = subprocess.run(_command(cohort, killed), capture_output=True, text=True, timeout=600)

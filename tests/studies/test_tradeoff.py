@@ -14,16 +14,14 @@
 """
 import json
 import math
-import os
-import signal
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
 
 import independent
+from kill_run import kill_after
 from formulation.design import Design
 from linkage_scan import coupler_roots, motion_peak
 from solvers.multistart import best_of_starts
@@ -192,20 +190,12 @@ def test_sigkill_part_way_then_the_same_command_ends_with_the_uninterrupted_reco
     done = subprocess.run(_command(whole, *extra), capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr
     killed = tmp_path / "killed"
-    proc = subprocess.Popen(_command(killed, *extra), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            start_new_session=True)
     records = killed / "records"
 
     def chains_written():
         return [p for p in records.glob("chain-*.json")] if records.is_dir() else []
 
-    deadline = time.monotonic() + 300
-    while len(chains_written()) < 3:
-        assert proc.poll() is None, "the run ended before it could be killed"
-        assert time.monotonic() < deadline
-        time.sleep(0.01)
-    os.killpg(proc.pid, signal.SIGKILL)
-    proc.wait(timeout=60)
+    kill_after(_command(killed, *extra), chains_written, 3, deadline_s=300)
     assert len(chains_written()) < 30 and not (killed / "tradeoff.json").exists()
     rerun = subprocess.run(_command(killed, *extra), capture_output=True, text=True, timeout=600)
     assert rerun.returncode == 0, rerun.stderr
