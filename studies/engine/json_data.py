@@ -16,8 +16,13 @@ def jsonable(value, private: bool = True):
     solver's result object), at any depth."""
     if isinstance(value, Mapping):
         return {str(k): jsonable(v, private) for k, v in value.items() if private or not str(k).startswith("_")}
+    if isinstance(value, np.ndarray) and value.dtype.kind in "biuf":
+        # whole arrays at once (a record may hold columns of 10^4 people)
+        if value.dtype.kind == "f" and not np.isfinite(value).all():
+            return np.where(np.isfinite(value), value, None).tolist()
+        return value.tolist()
     if isinstance(value, (list, tuple, np.ndarray)):
-        return [jsonable(v, private) for v in (value.tolist() if isinstance(value, np.ndarray) else value)]
+        return [_item(v, private) for v in (value.tolist() if isinstance(value, np.ndarray) else value)]
     if isinstance(value, (bool, np.bool_)):
         return bool(value)
     if isinstance(value, (int, np.integer)):
@@ -27,3 +32,16 @@ def jsonable(value, private: bool = True):
     if isinstance(value, Path):
         return str(value)
     return value
+
+
+_PLAIN = frozenset({str, int, bool, type(None)})
+
+
+def _item(value, private: bool):
+    """:func:`jsonable` of a list's item, the plain Python types without the call."""
+    kind = type(value)
+    if kind in _PLAIN:
+        return value
+    if kind is float:
+        return value if math.isfinite(value) else None
+    return jsonable(value, private)
