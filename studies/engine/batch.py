@@ -148,7 +148,8 @@ def run_many(studies: Sequence[tuple], executor: Executor | None = None, progres
 class Batch:
     """Studies whose cases run on one executor while the caller does other work
     (:func:`submit_many`); each record is written as its case finishes, by the thread that
-    collects the results (the executor's), and :meth:`outcomes` waits for them all."""
+    collects the results (the executor's); :meth:`outcome` waits for one study's cases,
+    :meth:`outcomes` for them all."""
 
     def __init__(self, runs: list, executor: Executor, progress: bool):
         self.runs = runs
@@ -162,6 +163,8 @@ class Batch:
         self._pending = 0
         self._collected = threading.Event()  # every submitted task's results written
         live = self._live
+        self._run_pending = [0] * len(live)  # per live study: its tasks not yet collected
+        self._run_collected = [threading.Event() for _ in live]
         from tqdm import tqdm  # here: importing the engine stays light (tests/project/test_startup.py)
 
         self._bar = tqdm(total=sum(len(r.cases) for r in live), initial=sum(len(r.records) for r in live),
@@ -179,16 +182,21 @@ class Batch:
                 self._client, self._pool, workers = open_pool(executor, n_todo)
                 tasks = _tasks(live, workers)
                 self._pending = len(tasks)
+                for k, _ in tasks:
+                    self._run_pending[k] += 1
                 for k, cases in tasks:
                     future = self._pool.submit(execute_cases, live[k].study, cases, live[k].config)
                     self._futures.append(future)
-                    future.add_done_callback(lambda f, run=live[k], cases=cases: self._collect(run, cases, f))
+                    future.add_done_callback(lambda f, k=k, cases=cases: self._collect(k, cases, f))
         except BaseException:
             self.cancel()
             raise
         finally:
             if not self._futures:
                 self._collected.set()
+            for k, event in enumerate(self._run_collected):
+                if self._run_pending[k] == 0 or not self._futures:
+                    event.set()
 
     def _finish(self, run: _Run, case, partial) -> None:
         record = write_record(run.out_dir, case, complete_record(partial, run.study, run.config, run.settings, run.code))
@@ -198,18 +206,22 @@ class Batch:
         run.done = time.perf_counter()
         self._bar.update(1)
 
-    def _collect(self, run: _Run, cases, future) -> None:
-        # called once per task, done or cancelled (a future runs its callbacks after it
-        # wakes its waiters, so outcomes() waits for this, not for the futures)
+    def _collect(self, k: int, cases, future) -> None:
+        # called once per task of the live study k, done or cancelled (a future runs its
+        # callbacks after it wakes its waiters, so outcome() and outcomes() wait for this,
+        # not for the futures)
         try:
             if not future.cancelled():
                 for case, partial in zip(cases, future.result()):
-                    self._finish(run, case, partial)
-        except BaseException as exc:  # raised by outcomes(), in the caller's thread
+                    self._finish(self._live[k], case, partial)
+        except BaseException as exc:  # raised by outcome() and outcomes(), in the caller's thread
             self._errors.append(exc)
         finally:
             with self._lock:
                 self._pending -= 1
+                self._run_pending[k] -= 1
+                if self._run_pending[k] <= 0:
+                    self._run_collected[k].set()
                 if self._pending <= 0:
                     self._collected.set()
 
@@ -228,6 +240,23 @@ class Batch:
         finally:
             self._bar.close()
 
+    def outcome(self, index: int):
+        """Wait for the cases of the ``index``-th study only (the others may still run): its
+        :class:`Outcome`, or the exception that stopped it from starting. Raises what a
+        worker raised."""
+        run = self.runs[index]
+        if isinstance(run, _Run):
+            event = self._run_collected[self._live.index(run)]
+            try:
+                while not event.wait(timeout=1.0):
+                    pass
+            except BaseException:
+                self.cancel(wait=True)
+                raise
+        if self._errors:
+            raise self._errors[0]
+        return self._outcome(index)
+
     def outcomes(self) -> list:
         """Wait for every case; each study's :class:`Outcome` (or the exception that stopped
         it from starting), in the order given. Raises what a worker raised."""
@@ -240,17 +269,16 @@ class Batch:
         self.cancel(wait=True)
         if self._errors:
             raise self._errors[0]
-        out = []
-        for run, reused in zip(self.runs, self._reused):
-            if not isinstance(run, _Run):
-                out.append(run)
-                continue
-            end = run.done if run.todo else time.perf_counter()
-            out.append(Outcome(records=[run.records[c.name] for c in run.cases if c.name in run.records
-                                        and run.keep],
-                               ran=len(run.todo), reused=len(reused), wall_time_s=max(0.0, end - run.t0),
-                               reused_names=reused, failed=tuple(c.name for c in run.cases if c.name in run.failed)))
-        return out
+        return [self._outcome(i) for i in range(len(self.runs))]
+
+    def _outcome(self, index: int):
+        run, reused = self.runs[index], self._reused[index]
+        if not isinstance(run, _Run):
+            return run
+        end = run.done if run.todo else time.perf_counter()
+        return Outcome(records=[run.records[c.name] for c in run.cases if c.name in run.records and run.keep],
+                       ran=len(run.todo), reused=len(reused), wall_time_s=max(0.0, end - run.t0),
+                       reused_names=reused, failed=tuple(c.name for c in run.cases if c.name in run.failed))
 
 
 def submit_many(studies: Sequence[tuple], executor: Executor | None = None, progress: bool = False,

@@ -14,17 +14,23 @@ class ExecutorError(ValueError):
 
 @dataclass(frozen=True)
 class Executor:
-    """Where cases run: ``jobs`` local processes (1: this process) or a Dask scheduler."""
+    """Where cases run: ``jobs`` local processes (1: this process) or a Dask scheduler.
+    ``nice``: the local processes' niceness above this process's (0..19), for a caller that
+    keeps working while they run (``reproduce``): it then keeps its own core, and the
+    processes take the rest (the records do not depend on it)."""
 
     jobs: int = 1
     scheduler: str | None = None
     connect_timeout_s: float = 10.0
+    nice: int = 0
 
     def __post_init__(self):
         if isinstance(self.jobs, bool) or not isinstance(self.jobs, int) or not 1 <= self.jobs <= 256:
             raise ValueError(f"--jobs = {self.jobs!r}: expected a whole number of processes in 1..256")
         if self.scheduler is not None and (not isinstance(self.scheduler, str) or not self.scheduler.strip()):
             raise ValueError(f"--scheduler = {self.scheduler!r}: expected an address such as tcp://host:8786")
+        if isinstance(self.nice, bool) or not isinstance(self.nice, int) or not 0 <= self.nice <= 19:
+            raise ValueError(f"Executor.nice = {self.nice!r}: expected a whole number in 0..19")
 
     @classmethod
     def of(cls, jobs: int | None, scheduler: str | None) -> "Executor":
@@ -37,8 +43,8 @@ class Executor:
         return "dask" if self.scheduler else "processes" if self.jobs > 1 else "serial"
 
     def describe(self) -> str:
-        return {"dask": f"Dask scheduler {self.scheduler}", "processes": f"{self.jobs} local processes",
-                "serial": "this process"}[self.kind]
+        processes = f"{self.jobs} local processes" + (f" (nice +{self.nice})" if self.nice else "")
+        return {"dask": f"Dask scheduler {self.scheduler}", "processes": processes, "serial": "this process"}[self.kind]
 
 
 class RunsOnExecutor:
@@ -105,4 +111,5 @@ def open_pool(executor: Executor, n_cases: int):
         return client, client.get_executor(pure=False), max(1, sum(client.nthreads().values()))
     workers = min(executor.jobs, n_cases)
     return None, concurrent.futures.ProcessPoolExecutor(
-        max_workers=workers, mp_context=multiprocessing.get_context("spawn")), workers
+        max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
+        initializer=os.nice if executor.nice else None, initargs=(executor.nice,) if executor.nice else ()), workers

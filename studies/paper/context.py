@@ -21,8 +21,8 @@ it looks like::
 """
 from __future__ import annotations
 
+import dataclasses
 import importlib
-import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -99,8 +99,8 @@ class SectionContext:
         entry = self.shared.get(("prefetch", study))
         if entry is None:
             return None
-        batch, index = entry
-        outcome = batch.result()[index]
+        prefetch, index = entry
+        outcome = prefetch.outcome(index)
         if isinstance(outcome, BaseException):
             raise outcome
         return outcome
@@ -159,26 +159,33 @@ class SectionContext:
 
 
 class _Prefetch:
-    """The heavy sections' studies, submitted at once to one executor."""
+    """The heavy sections' studies, submitted at once to one executor; a section waits for
+    its own study only (:meth:`outcome`), so it can be written while the others still run."""
 
     def __init__(self, batch, sections):
         self.batch = batch
         self.sections = list(sections)
-        self.t0 = time.perf_counter()
-        self.wall_time_s = None
-        self._outcomes = None
-        self._error = None
+        self._finished_s: dict[int, float] = {}
 
-    def result(self) -> list:
-        if self._outcomes is None and self._error is None:
-            try:
-                self._outcomes = self.batch.outcomes()
-            except BaseException as exc:  # every section that waits for it fails with it
-                self._error = exc
-            self.wall_time_s = time.perf_counter() - self.t0
-        if self._error is not None:
-            raise self._error
-        return self._outcomes
+    def outcome(self, index: int):
+        """The ``index``-th study's Outcome once its cases are done (raises a worker's error,
+        for every section that waits)."""
+        outcome = self.batch.outcome(index)
+        if not isinstance(outcome, BaseException):
+            self._finished_s[index] = outcome.wall_time_s
+        return outcome
+
+    @property
+    def wall_time_s(self) -> float | None:
+        """Seconds from the start until the last case of the studies waited for finished."""
+        return max(self._finished_s.values(), default=None)
+
+
+#: the prefetch's worker processes run this much nicer than this process, which meanwhile makes
+#: the other sections' tables and figures: it keeps one core and they take the other, rather than
+#: three processes sharing two cores while this one is the job's critical path (the records are
+#: the same; BENCHMARKS.md, "The main job")
+PREFETCH_NICE = 10
 
 
 def start_prefetch(prefetch: Mapping[str, str], names: Sequence[str], config: ReproduceConfig, out_dir: Path,
@@ -206,7 +213,7 @@ def start_prefetch(prefetch: Mapping[str, str], names: Sequence[str], config: Re
         return None
     for _, _, data_dir in studies:
         Path(data_dir).mkdir(parents=True, exist_ok=True)
-    executor = next(iter(executors))
+    executor = dataclasses.replace(next(iter(executors)), nice=PREFETCH_NICE)
     started = _Prefetch(engine.submit_many(studies, executor), sections)
     started.executor = executor.describe()
     for index, (study, _, _) in enumerate(studies):

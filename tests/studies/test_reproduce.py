@@ -18,6 +18,7 @@ from formulation.singularity import eigenvalues
 from studies import cli
 from studies.reporting import figures
 from studies.paper import job as reproduce
+from studies.paper import context as reproduce_context
 from studies.paper.context import Section
 from studies.config import ReproduceConfig
 from studies.reporting.report import compile_report
@@ -205,6 +206,7 @@ def test_prefetched_studies_give_the_sections_the_same_outcome(tmp_path, monkeyp
     summary = reproduce.reproduce(config, only=["kinematics", "tiny", "prototype"], progress=False)
     assert summary["status"] == "ok" and list(summary["sections"]) == ["kinematics", "tiny", "prototype"]
     assert summary["prefetch"]["sections"] == ["tiny"] and summary["prefetch"]["wall_time_s"] > 0
+    assert summary["prefetch"]["executor"] == f"2 local processes (nice +{reproduce_context.PREFETCH_NICE})"
     study, tiny, _ = tiny_study(config, tmp_path)
     alone = engine.run(study, dataclasses.replace(tiny, jobs=1), tmp_path / "alone")
     got = summary["headline"]["tiny"]
