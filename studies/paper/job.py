@@ -237,8 +237,17 @@ def scorecard_rows(records: Sequence[dict]) -> list[dict]:
     return rows
 
 
-def aggregate(records: Sequence[dict], config: ReproduceConfig, wall_time_s: float) -> dict:
-    """``summary.json``'s content from the records. Pure (no I/O)."""
+def section_records(records: Sequence[dict], job: JobConfig) -> list[dict]:
+    """The engine's records of ``job``'s sections as the report reads them
+    (:func:`section_record`), in the report's order (:func:`sections_to_run`)."""
+    by_name = {r["name"]: section_record(r) for r in records}
+    return [by_name[s.name] for s in sections_to_run(job.only)]
+
+
+def aggregate(records: Sequence[dict], job: JobConfig) -> dict:
+    """``summary.json``'s content from the engine's records of the sections. Pure (no I/O).
+    Its ``wall_time_s``, the whole job's, is in no record: None here, set by :func:`reproduce`."""
+    config, records = job.config, section_records(records, job)
     files = []
     for rec in records:
         files += [t["path"] for t in rec["tables"]]
@@ -247,7 +256,7 @@ def aggregate(records: Sequence[dict], config: ReproduceConfig, wall_time_s: flo
     return {
         "tool": "ankle-design reproduce",
         "quick": config.quick,
-        "wall_time_s": wall_time_s,
+        "wall_time_s": None,
         "status": "ok" if all(r["status"] == "ok" for r in records) else "failed",
         "headline": {r["section"]: r["summary"] for r in records},
         "sections": {r["section"]: {"title": r["title"], "status": r["status"], "error": r["error"],
@@ -304,8 +313,7 @@ def reproduce(config: ReproduceConfig, *, only: Sequence[str] | None = None,
         if prefetch is not None:
             prefetch.batch.cancel()  # nothing left to wait for, or an interruption
         cache.pop(("run", token), None)
-    by_name = {r["name"]: section_record(r) for r in outcome.records}
-    records = [by_name[s.name] for s in sections]
+    records = section_records(outcome.records, job)
     opening = _scorecard_record(records, out_dir)
     design = config.design
     preface = [
@@ -322,7 +330,8 @@ def reproduce(config: ReproduceConfig, *, only: Sequence[str] | None = None,
         status = compile_report(tex)
     else:
         status = CompileStatus("skipped", "PDF not requested (compile_pdf = false or --no-pdf)")
-    summary = aggregate(records, config, time.perf_counter() - start)
+    summary = aggregate(outcome.records, job)
+    summary["wall_time_s"] = time.perf_counter() - start
     for name, sec in summary["sections"].items():
         sec["reused"] = name in outcome.reused_names
     summary["files"] = [*(t["path"] for t in opening["tables"]), *summary["files"], "report.tex",

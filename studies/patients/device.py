@@ -18,8 +18,9 @@ solved and verified on its own, so that the starts run on ``--jobs`` processes o
 cluster and a run killed part way keeps the finished starts (records under
 ``<out>/cohort_device/records``). :func:`aggregate` takes the best verified start (the
 smallest objective; with none verified, the smallest fine-grid violation), as
-:meth:`~solvers.multi_setting.MultiSettingSolver.solve_multistart` does, and checks it for every
-patient. The workers get only the worst case, never the patients.
+:meth:`~solvers.multi_setting.MultiSettingSolver.solve_multistart` does, and
+:func:`with_patients` checks it for every patient. The workers get only the worst case,
+never the patients.
 """
 from __future__ import annotations
 
@@ -159,20 +160,13 @@ def best_start(results) -> dict:
                               "start_funs": [r["fun"] if r["success"] else None for r in results]}}
 
 
-def aggregate(results, config: DeviceConfig, patients, model: LoadModel, mounting: str) -> dict:
-    """The cohort device and who each setting suits, JSON-ready."""
-    res = best_start(results)
-    base = config.base
-    settings = []
-    for s in res["settings"]:
-        fits = {}
-        if all(v is not None and math.isfinite(v) for v in s["lengths_mm"]):
-            try:
-                fits = {pid: suits(p, s["lengths_mm"], base, model, mounting) for pid, p in patients}
-            except ValueError:  # not a crank-rocker: a failed solve, reported by its violation
-                fits = {}
-        settings.append({**s, "time_ratio": stroke_times_mm(s["lengths_mm"])["time_ratio"],
-                         "suits": [pid for pid, f in fits.items() if f["suits"]], "patients": fits})
+def aggregate(records, config: DeviceConfig) -> dict:
+    """The cohort device from its starts' records (plan order): the best start
+    (:func:`best_start`) and each setting's time ratio, JSON-ready. Who each setting suits
+    is :func:`with_patients`'s: the patients are in neither the config nor the records (the
+    workers get only the worst case)."""
+    res = best_start(r["result"] for r in records)
+    settings = [{**s, "time_ratio": stroke_times_mm(s["lengths_mm"])["time_ratio"]} for s in res["settings"]]
     return {"success": bool(res["success"]), "status": res["status"], "message": res["message"],
             "objective": config.objective, "settings_deg": [float(v) for v in config.settings_deg],
             "common_mm": dict(zip(("ground", "coupler", "rocker"), res["common_mm"])),
@@ -180,7 +174,24 @@ def aggregate(results, config: DeviceConfig, patients, model: LoadModel, mountin
             "max_violation": res["max_violation"], "verify_tolerance": res["verify_tolerance"],
             "starts": res["extra"]["starts"], "successful_starts": res["extra"]["successful_starts"],
             "worst_case": config.worst, "points": config.points, "bounds_mm": list(config.bounds_mm),
-            "mounting": mounting, "settings": settings}
+            "settings": settings}
+
+
+def with_patients(device: dict, patients, base: Design, model: LoadModel, mounting: str) -> dict:
+    """``device`` (:func:`aggregate`) with the ``mounting`` and, per setting, who it suits
+    (:func:`suits`): ``suits`` the ids, ``patients`` each one's check. A setting whose lengths
+    are not all finite numbers, or not a crank-rocker (a failed solve, reported by its
+    violation), suits no one."""
+    settings = []
+    for s in device["settings"]:
+        fits = {}
+        if all(v is not None and math.isfinite(v) for v in s["lengths_mm"]):
+            try:
+                fits = {pid: suits(p, s["lengths_mm"], base, model, mounting) for pid, p in patients}
+            except ValueError:  # not a crank-rocker
+                fits = {}
+        settings.append({**s, "suits": [pid for pid, f in fits.items() if f["suits"]], "patients": fits})
+    return {**{k: v for k, v in device.items() if k != "settings"}, "mounting": mounting, "settings": settings}
 
 
 def device_config(patients, settings_deg, model: LoadModel, base: Design, points: int, bounds_mm,
@@ -201,16 +212,15 @@ def design_cohort_device(patients, settings_deg, model: LoadModel, base: Design,
     are solved in this process."""
     config = device_config(patients, settings_deg, model, base, points, bounds_mm, objective, n_starts, jobs,
                            scheduler)
-    if out_dir is None:
-        results = [r for _, r in engine.solve_here(__name__, config)]
+    if out_dir is None:  # in this process, nothing written; a start that raises raises here
+        records = engine.run(__name__, config).records
     else:
-        outcome = engine.run(__name__, config, out_dir, config.executor, progress=progress)
-        failed = [r for r in outcome.records if r["status"] != "ok"]
+        records = engine.run(__name__, config, out_dir, config.executor, progress=progress).records
+        failed = [r for r in records if r["status"] != "ok"]
         if failed:
             raise RuntimeError(f"cohort device: {len(failed)} start(s) raised ({failed[0]['name']}: "
                                f"{failed[0]['error']}); tracebacks in {Path(out_dir) / engine.RECORDS_DIR}/")
-        results = [r["result"] for r in outcome.records]
-    return aggregate(results, config, patients, model, mounting)
+    return with_patients(aggregate(records, config), patients, config.base, model, mounting)
 
 
 TABLE_COLUMNS = [("target_range_deg", "Setting (°)"), ("crank_mm", "Crank r2 (mm)"),

@@ -216,8 +216,9 @@ def solve_case(case: Case, config: ToleranceConfig, cache: dict) -> dict:
     return identification(config.design.lengths.as_mm(), target, config.tolerance_mm)
 
 
-def aggregate(results: dict, config: ToleranceConfig) -> dict:
-    """The study's one result (JSON data) from each case's result, by case name."""
+def aggregate(records, config: ToleranceConfig) -> dict:
+    """The study's one result (JSON data) from its cases' records (each found by its name)."""
+    results = {r["name"]: r["result"] for r in records}
     design = config.design
     b, mc = results["budget"], results["monte-carlo"]
     fo = b["first_order"]
@@ -265,13 +266,12 @@ def run(config: ToleranceConfig, out_dir=None, progress: bool = False) -> dict:
     """The study's result. With ``out_dir``, on the engine: each case a record under
     ``<out_dir>/records``, reused by a rerun with the same settings and code; without, each
     case solved in this process and nothing written."""
-    if out_dir is None:
-        results = {c.name: r for c, r in engine.solve_here(__name__, config)}
+    if out_dir is None:  # in this process, nothing written; a case that raises raises here
+        records = engine.run(__name__, config).records
     else:
-        outcome = engine.run(__name__, config, out_dir, config.executor, progress=progress)
-        failed = [r["name"] for r in outcome.records if r["status"] != "ok"]
+        records = engine.run(__name__, config, out_dir, config.executor, progress=progress).records
+        failed = [r["name"] for r in records if r["status"] != "ok"]
         if failed:
-            first = next(r for r in outcome.records if r["status"] != "ok")
+            first = next(r for r in records if r["status"] != "ok")
             raise RuntimeError(f"tolerance: {len(failed)} case(s) failed ({', '.join(failed)}): {first['error']}")
-        results = {r["name"]: r["result"] for r in outcome.records}
-    return aggregate(results, config)
+    return aggregate(records, config)

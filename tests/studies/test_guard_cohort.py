@@ -203,7 +203,8 @@ def test_a_setting_whose_solve_failed_suits_no_one_and_has_no_time_ratio(device)
     results = [json.loads(json.dumps(cohort_device.solve_case(c, config, cache))) for c in cohort_device.plan(config)]
     for r in results:
         r["settings"][1]["lengths_mm"] = [280.0, None, 235.0, 164.0]  # where a failed solve left it
-    out = cohort_device.aggregate(results, config, DEVICE["patients"], LoadModel(), "window_centre")
+    out = cohort_device.with_patients(cohort_device.aggregate([{"result": r} for r in results], config),
+                                      DEVICE["patients"], Design(), LoadModel(), "window_centre")
     assert out["settings"][0]["suits"] == device["settings"][0]["suits"] and out["settings"][0]["time_ratio"]
     assert out["settings"][1]["suits"] == [] and out["settings"][1]["patients"] == {}
     assert out["settings"][1]["time_ratio"] is None
