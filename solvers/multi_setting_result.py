@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, field
 
-from .result import _finite_or_none
+from .result import json_data
 from .verify import VERIFY_TOLERANCE
 
 
@@ -72,4 +72,4 @@ class MultiSettingResult:
                 s.pop("constraints")
         d.update(common_mm=list(self.common_mm), cranks_mm=list(self.cranks_mm), max_violation=self.max_violation,
                  max_hand_torque_nm=self.max_hand_torque_nm)
-        return _finite_or_none(d)
+        return json_data(d)

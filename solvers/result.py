@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import dataclass, field, fields, is_dataclass, replace
 
 import numpy as np
 
@@ -16,6 +16,9 @@ from formulation.time_ratio import stroke_times_mm
 
 
 NO_OPTIMUM = "no_optimum"  # the status of a result whose problem has no optimum
+#: a field's metadata key: the field holds constraint rows on the solver's grid, most of a
+#: result's size, written out by ``to_dict`` only when asked (``with_constraints``)
+SOLVER_ROWS = "solver_rows"
 
 
 def active_names(constraints: dict, tolerance: float) -> tuple:
@@ -57,7 +60,7 @@ class DesignResult:
     verify_tolerance: float = 0.0
     rocker_range_deg: float = math.nan  # closed form (dead centres)
     transmission_angle_extremes_deg: tuple = (math.nan, math.nan)
-    constraints: dict = field(default_factory=dict, repr=False)  # group -> list, solver grid
+    constraints: dict = field(default_factory=dict, repr=False, metadata={SOLVER_ROWS: True})  # group -> list
     active: tuple = ()  # names of active rows at the solver's grid, e.g. "transmission_min[0]"
     extra: dict = field(default_factory=dict, repr=False)
 
@@ -83,13 +86,13 @@ class DesignResult:
         return self.stroke_times["time_ratio"]
 
     def to_dict(self, with_constraints: bool = False) -> dict:
-        d = asdict(self)
-        d["lengths_mm"] = self.lengths_mm
+        """Every field as JSON data (:func:`json_data`; the constraint rows only
+        ``with_constraints``), then ``lengths_mm``, ``time_ratio`` and ``slow_stroke``."""
+        d = json_data(self, with_constraints)
         times = self.stroke_times
-        d["time_ratio"], d["slow_stroke"] = times["time_ratio"], times["slow_stroke"]
-        if not with_constraints:
-            d.pop("constraints")
-        return _finite_or_none(d)
+        d.update(json_data({"lengths_mm": self.lengths_mm, "time_ratio": times["time_ratio"],
+                            "slow_stroke": times["slow_stroke"]}))
+        return d
 
     def to_json(self, **kw) -> str:
         return json.dumps(self.to_dict(**kw))
@@ -108,16 +111,23 @@ def without_optimum(result: "DesignResult", config) -> "DesignResult":
                    extra={**result.extra, "box_optimum": result.success})
 
 
-def _finite_or_none(obj):
-    """JSON has no NaN/inf: non-finite numbers become None."""
-    if isinstance(obj, dict):
-        return {k: _finite_or_none(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_finite_or_none(v) for v in obj]
-    if isinstance(obj, (np.floating, float)):
+def json_data(obj, with_rows: bool = True):
+    """``obj`` as JSON data in one pass: a dataclass as the dict of its fields (a field marked
+    :data:`SOLVER_ROWS` left out unless ``with_rows``, at any depth), dicts as dicts, lists,
+    tuples and arrays as lists, numpy numbers as Python's, and NaN and inf as None (JSON has
+    neither). The same data as ``dataclasses.asdict`` with the rows popped after, without
+    its deep copy of every field, the rows it then drops included."""
+    if isinstance(obj, (np.floating, float)):  # first: most of a result's numbers
         return float(obj) if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: json_data(v, with_rows) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_data(v, with_rows) for v in obj]
     if isinstance(obj, np.integer):
         return int(obj)
     if isinstance(obj, np.ndarray):
-        return _finite_or_none(obj.tolist())
+        return json_data(obj.tolist(), with_rows)
+    if is_dataclass(obj) and not isinstance(obj, type):
+        return {f.name: json_data(getattr(obj, f.name), with_rows) for f in fields(obj)
+                if with_rows or not f.metadata.get(SOLVER_ROWS)}
     return obj
