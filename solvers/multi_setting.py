@@ -57,7 +57,7 @@ from .nlpsol import epigraph_start, solver_stats
 from .options import DEFAULT_IPOPT_OPTIONS
 from .starts import crank_rocker_starts
 from .multi_setting_result import DeviceSetting, MultiSettingResult
-from .verify import fine_grid, verify
+from .verify import VERIFY_TOLERANCE, fine_grid, verify
 from .multi_setting_pieces import check_targets, hand_pieces, per_setting
 
 
@@ -314,7 +314,7 @@ class MultiSettingSolver:
         status = stats.get("return_status", "evaluation_error" if sol is None else "unknown")
         common = dict(solver="ipopt-cohort", objective=c.objective, nit=int(stats.get("iter_count", 0)),
                       nfev=int(stats.get("n_call_nlp_f", 0)), wall_time_s=wall,
-                      x0=tuple(float(v) for v in x0_mm), seed=seed)
+                      x0=tuple(float(v) for v in x0_mm), seed=seed, verify_tolerance=VERIFY_TOLERANCE)
         if sol is None:
             return MultiSettingResult(x=tuple(float(v) for v in x0_mm), fun=math.nan, success=False, converged=False,
                                 status=status, message=failure, **common)

@@ -3,10 +3,9 @@ names) with a :class:`DeviceSetting` per swing setting, each checked on the fine
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
-from .result import json_data
-from .verify import VERIFY_TOLERANCE
+from .result import SOLVER_ROWS, SolveResult
 
 
 @dataclass(frozen=True)
@@ -24,29 +23,16 @@ class DeviceSetting:
     max_violation: float  # fine grid, every group of verify() and the hand torque
     worst_group: str | None
     verified: bool
-    constraints: dict = field(default_factory=dict, repr=False)  # group -> list, solver grid
+    constraints: dict = field(default_factory=dict, repr=False, metadata={SOLVER_ROWS: True})  # group -> list
 
 
 @dataclass(frozen=True)
-class MultiSettingResult:
-    """scipy's OptimizeResult names; ``x`` = (r1, r3, r4, r2_1..r2_K) mm."""
+class MultiSettingResult(SolveResult):
+    """The cohort device's result; ``x`` = (r1, r3, r4, r2_1..r2_K) mm, ``fun`` in the
+    objective's reporting unit on the fine grid (torque: crank N m); one
+    :class:`DeviceSetting` per swing setting."""
 
-    solver: str
-    objective: str
-    x: tuple
-    fun: float  # the objective in its reporting unit, recomputed on the fine grid (torque: crank N m)
-    success: bool
-    converged: bool
-    status: str
-    message: str
-    nit: int
-    nfev: int
-    wall_time_s: float
     settings: tuple = ()
-    x0: tuple | None = None
-    seed: int | None = None
-    verify_tolerance: float = VERIFY_TOLERANCE
-    extra: dict = field(default_factory=dict, repr=False)
 
     @property
     def common_mm(self) -> tuple:
@@ -65,11 +51,6 @@ class MultiSettingResult:
     def max_hand_torque_nm(self) -> float:
         return max((s.max_hand_torque_nm for s in self.settings), default=math.nan)
 
-    def to_dict(self, with_constraints: bool = False) -> dict:
-        d = asdict(self)
-        if not with_constraints:
-            for s in d["settings"]:
-                s.pop("constraints")
-        d.update(common_mm=list(self.common_mm), cranks_mm=list(self.cranks_mm), max_violation=self.max_violation,
-                 max_hand_torque_nm=self.max_hand_torque_nm)
-        return json_data(d)
+    def derived(self) -> dict:
+        return {"common_mm": list(self.common_mm), "cranks_mm": list(self.cranks_mm),
+                "max_violation": self.max_violation, "max_hand_torque_nm": self.max_hand_torque_nm}

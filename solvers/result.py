@@ -1,4 +1,7 @@
-"""One result type for every solver, with scipy.optimize.OptimizeResult's field names.
+"""One result type for every solver, with scipy.optimize.OptimizeResult's field names:
+:class:`SolveResult` holds the fields and the JSON every result shares, :class:`DesignResult`
+(one linkage) and :class:`solvers.multi_setting_result.MultiSettingResult` (the cohort device)
+add their own.
 
 ``success`` means the solver converged *and* the design passed the fine-grid check with the
 numpy model (:mod:`solvers.verify`); ``converged`` is the solver's own verdict alone.
@@ -42,10 +45,15 @@ def active_names(constraints: dict, tolerance: float) -> tuple:
 
 
 @dataclass(frozen=True)
-class DesignResult:
+class SolveResult:
+    """The fields every solver's result has, scipy's OptimizeResult names plus where it
+    started and how it was checked, and their JSON (:meth:`to_dict`), written once for
+    :class:`DesignResult` (one linkage) and :class:`solvers.multi_setting_result.MultiSettingResult`
+    (the cohort device): each adds its own fields and :meth:`derived` values."""
+
     solver: str
     objective: str
-    x: tuple  # link lengths r1..r4, mm
+    x: tuple  # the design's variables, mm
     fun: float  # objective in its reporting unit (deg, N m or mm), recomputed on the fine grid
     success: bool
     converged: bool
@@ -56,13 +64,33 @@ class DesignResult:
     wall_time_s: float
     x0: tuple | None = None  # start, mm
     seed: int | None = None
-    max_violation: float = math.inf  # fine grid, normalised units (0 = on the limit)
     verify_tolerance: float = 0.0
+    extra: dict = field(default_factory=dict, repr=False)
+
+    def derived(self) -> dict:
+        """Values computed from the fields, written by :meth:`to_dict` after them."""
+        return {}
+
+    def to_dict(self, with_constraints: bool = False) -> dict:
+        """Every field as JSON data (:func:`json_data`; the constraint rows only
+        ``with_constraints``), then :meth:`derived`."""
+        d = json_data(self, with_constraints)
+        d.update(json_data(self.derived()))
+        return d
+
+    def to_json(self, **kw) -> str:
+        return json.dumps(self.to_dict(**kw))
+
+
+@dataclass(frozen=True)
+class DesignResult(SolveResult):
+    """One linkage's result; ``x`` = link lengths r1..r4, mm."""
+
+    max_violation: float = math.inf  # fine grid, normalised units (0 = on the limit)
     rocker_range_deg: float = math.nan  # closed form (dead centres)
     transmission_angle_extremes_deg: tuple = (math.nan, math.nan)
     constraints: dict = field(default_factory=dict, repr=False, metadata={SOLVER_ROWS: True})  # group -> list
     active: tuple = ()  # names of active rows at the solver's grid, e.g. "transmission_min[0]"
-    extra: dict = field(default_factory=dict, repr=False)
 
     def named_constraints(self) -> dict:
         """Every constraint row's value by name, ``{"transmission_min[137]": 0.21, ...}``
@@ -85,17 +113,9 @@ class DesignResult:
     def time_ratio(self) -> float:
         return self.stroke_times["time_ratio"]
 
-    def to_dict(self, with_constraints: bool = False) -> dict:
-        """Every field as JSON data (:func:`json_data`; the constraint rows only
-        ``with_constraints``), then ``lengths_mm``, ``time_ratio`` and ``slow_stroke``."""
-        d = json_data(self, with_constraints)
+    def derived(self) -> dict:
         times = self.stroke_times
-        d.update(json_data({"lengths_mm": self.lengths_mm, "time_ratio": times["time_ratio"],
-                            "slow_stroke": times["slow_stroke"]}))
-        return d
-
-    def to_json(self, **kw) -> str:
-        return json.dumps(self.to_dict(**kw))
+        return {"lengths_mm": self.lengths_mm, "time_ratio": times["time_ratio"], "slow_stroke": times["slow_stroke"]}
 
 
 def without_optimum(result: "DesignResult", config) -> "DesignResult":
