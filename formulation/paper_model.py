@@ -1,7 +1,6 @@
 """The paper's own equations in their printed form, the ones its DE evaluates (section 4):
-eqs 1-9 as printed with MATLAB's complex arccos, the pseudo-objective of eq 31 (eqs 24-30)
-and the section stage's F_t of eq 33 (eqs 27-28, 32), each in two readings, ``"printed"``
-and ``"intended"``. numpy only: they are evaluated by a population method, never
+eqs 1-9 as printed with MATLAB's complex arccos and the pseudo-objective of eq 31 (eqs
+24-30), in two readings, ``"printed"`` and ``"intended"``. numpy only: they are evaluated by a population method, never
 differentiated. The solver that minimises them is :mod:`solvers.de.paper`.
 
 The pseudo-objective, eq 31: F = FO + sum_j w_j max(1e-10, c_j)^2 over c = (h1, h2, h3, g1),
@@ -44,15 +43,15 @@ Each term, printed and intended:
   weights a 1 deg range error costs (1/80)^2 = 1.6e-4 against an FO measured in degrees, so
   the printed weights cannot hold the range.
 
-The section stage (:func:`tube_terms`): variables tube width, height and wall. FO = max
-over links of max |sigma_ri| (eq 32); F_t adds h4 = max|2 R32y + 2 R43y + 2 R14y| and h5 (x
-components) to eq 31's terms (eq 33). Every penalty term depends on the lengths and the load
-only, none on the section, so F_t = FO + constant. h4/h5 as printed are sums of pin-force
-components of three different pins, which vanish for no linkage (with the two-force
-solution R32 = R43 = f, R14 = f - F_E, the sum is 2 (3 f - F_E)); they could only have meant
-a force-balance residual, which a solved equilibrium satisfies identically. The *intended*
-section stage is least area (mass per length) subject to the stress limit (penalised,
-weight 1000), with the beam reading of the stresses.
+The section stage, eqs 32-33, as printed (not evaluated here; :mod:`formulation.tube` sizes
+the tube): variables tube width, height and wall. FO = max over links of max |sigma_ri| (eq
+32); F_t adds h4 = max|2 R32y + 2 R43y + 2 R14y| and h5 (x components) to eq 31's terms (eq
+33). Every penalty term depends on the lengths and the load only, none on the section, so F_t
+= FO + constant. h4/h5 as printed are sums of pin-force components of three different pins,
+which vanish for no linkage (with the two-force solution R32 = R43 = f, R14 = f - F_E, the sum
+is 2 (3 f - F_E)); they could only have meant a force-balance residual, which a solved
+equilibrium satisfies identically. The *intended* section stage is least area (mass per
+length) subject to the stress limit, with the beam reading of the stresses.
 """
 from __future__ import annotations
 
@@ -60,11 +59,8 @@ from typing import Literal
 
 import numpy as np
 
-from .design import Design
-from .kinematics import diagonal, smooth_form
+from .kinematics import diagonal
 from .problem import ProblemConfig
-from .statics import pin_forces
-from .stress import beam_stresses, printed_stresses
 
 PaperReading = Literal["printed", "intended"]
 PAPER_READINGS: tuple[str, ...] = ("printed", "intended")
@@ -133,50 +129,3 @@ def paper_terms(lengths_mm, reading: PaperReading, theta2, config: ProblemConfig
     return {"FO": fo, "h1": h1, "h2": h2, "h3": h3, "g1": g1, "F": total,
             "rocker_swing_deg": swing_t4, "gamma_min_deg": gamma.min(axis=1),
             "gamma_max_deg": gamma.max(axis=1)}
-
-
-def section_stresses(lengths_mm, design: Design, w, h, t, theta2, reading: str):
-    """Max |stress| (MPa) per link over the cycle for each tube (w, h, t in mm, arrays)."""
-    r = np.asarray(lengths_mm, dtype=float) / 1000.0
-    k = smooth_form(*r, theta2)
-    fx, fy = design.load.components_n
-    forces = pin_forces(r[1], r[3], theta2, k["theta3"], k["theta4"], fx, fy, design.load.arm_m)
-    w, h, t = (np.asarray(v, dtype=float)[:, None] for v in (w, h, t))
-    area_mm2 = w * h - (w - 2 * t) * (h - 2 * t)
-    inertia_mm4 = (w * h**3 - (w - 2 * t) * (h - 2 * t) ** 3) / 12.0
-    if reading == "printed":  # eqs 14-16 as printed, in N and mm (MPa)
-        s = printed_stresses({kk: (np.asarray(v[0])[None, :], np.asarray(v[1])[None, :])
-                              for kk, v in forces.items() if isinstance(v, tuple)},
-                             theta2[None, :], area_mm2, inertia_mm4, h)
-        return {link: np.max(np.abs(v[2]), axis=1) for link, v in s.items()}, area_mm2[:, 0]
-    f2 = {kk: ((np.asarray(v[0])[None, :], np.asarray(v[1])[None, :]) if isinstance(v, tuple)
-               else np.asarray(v)[None, :]) for kk, v in forces.items()}
-    s = beam_stresses(f2, r[1], r[3], theta2[None, :], k["theta4"][None, :], (fx, fy), design.load.arm_m,
-                      area_mm2 * 1e-6, inertia_mm4 * 1e-12, h * 0.5e-3)
-    return {link: np.max(np.abs(v), axis=1) / 1e6 for link, v in s.items()}, area_mm2[:, 0]
-
-
-def tube_terms(x_cols, reading: str, lengths_mm, design: Design, theta2, config: ProblemConfig) -> dict:
-    """Eq 33's terms for each column (width, height, wall in mm) of ``x_cols`` (3, S)."""
-    w, h, t = np.asarray(x_cols, dtype=float)
-    stresses, area = section_stresses(lengths_mm, design, w, h, t, theta2, reading)
-    fo = np.max(np.stack(list(stresses.values())), axis=0)  # eq 32
-    hollow = np.maximum(0.0, 2 * t / np.minimum(w, h) - 0.999)  # the tube must have a hole
-    link = paper_terms(np.asarray(lengths_mm, dtype=float)[:, None], reading, theta2, config)
-    r = np.asarray(lengths_mm, dtype=float) / 1000.0
-    k = smooth_form(*r, theta2)
-    fx, fy = design.load.components_n
-    fr = pin_forces(r[1], r[3], theta2, k["theta3"], k["theta4"], fx, fy, design.load.arm_m)
-    h4 = float(np.max(np.abs(2 * fr["F32"][1] + 2 * fr["F43"][1] + 2 * fr["F14"][1])))  # eq 27
-    h5 = float(np.max(np.abs(2 * fr["F32"][0] + 2 * fr["F43"][0] + 2 * fr["F14"][0])))  # eq 28
-    eps = PAPER_PENALTY_FLOOR
-    const = {j: float(link[j][0]) for j in ("h1", "h2", "h3", "g1")}
-    if reading == "printed":
-        penalty = (1000 * max(eps, const["h1"]) ** 2 + sum(max(eps, const[j]) ** 2 for j in ("h2", "h3", "g1"))
-                   + max(eps, h4) ** 2 + max(eps, h5) ** 2)
-        total = fo + penalty + 1e6 * hollow
-    else:  # least area under the stress limit (beam reading)
-        allowable = design.allowable_stress_pa / 1e6
-        total = area + 1000 * np.maximum(eps, fo / allowable - 1.0) ** 2 + 1e6 * hollow
-    return {"F": total, "FO": fo, "area_mm2": area, "h4": h4, "h5": h5, **const,
-            **{f"stress_{k}_mpa": v for k, v in stresses.items()}}

@@ -23,27 +23,24 @@ similar (the pseudo-objective is scale-invariant, so the seeds differ in scale),
 violate the true transmission limits slightly because the penalties are soft: verified
 against our constraints they are honestly ``success: false``.
 
-The tube stage (:func:`solve_paper_tube_de`, eqs 27-28, 32-33)
-===================================================================
-
-Tube width, height and wall for fixed lengths. As printed, F_t = FO + a constant (the
-penalties do not depend on the cross-section), so the DE minimises the largest stress, and with
-no mass or cost term it runs to the largest tube the bounds allow (it stops just short of
-the corner: the constant, ~2.6e5 for the paper's design, dwarfs FO, ~0.1 MPa, in scipy's
-relative convergence test). The intended reading minimises the area under the stress limit.
+The paper's second stage, the tube (eqs 27-28, 32-33), is not solved by DE here: as printed
+its penalty terms do not depend on the cross-section, so F_t = the largest stress + a constant
+and, with no mass term, a DE runs to the largest tube the bounds allow (a DE of that stage
+measured it up to 9da4fb9; it had no caller and was removed; docs/NLP_VS_DE.md). The tube is
+sized for least mass under the stress limit by :mod:`solvers.tube_sizing`.
 """
 from __future__ import annotations
 
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import differential_evolution
 from scipy.stats import qmc
 
 from formulation.cycle import crank_grid
-from formulation.design import Design, TubeSection
-from formulation.paper_model import PAPER_READINGS, PAPER_WEIGHTS, PaperReading, paper_terms, tube_terms
+from formulation.design import Design
+from formulation.paper_model import PAPER_READINGS, PAPER_WEIGHTS, PaperReading, paper_terms
 from formulation.problem import ProblemConfig
 from ..result import DesignResult
 from ..verify import verify
@@ -138,83 +135,3 @@ def solve_paper_de(reading: PaperReading, config: ProblemConfig | None = None, d
                "maxiter": maxiter, "tol": tol, "points": config.points,
                "scipy_message": str(res.message)})
 
-
-# --- the tube stage: eqs 27-28, 32-33 --------------------------------------------------
-
-TUBE_BOUNDS_MM = ((6.35, 50.8), (6.35, 50.8), (0.5, 5.0))  # width, height, wall: 1/4"-2" tubes
-
-
-@dataclass(frozen=True)
-class TubeDEResult:
-    """The tube stage's outcome: tube width/height/wall (mm), its largest stress."""
-
-    reading: str
-    x: tuple  # width, height, wall, mm
-    max_stress_mpa: float
-    area_mm2: float
-    pseudo_objective: float
-    terms: dict
-    at_upper_bounds: bool
-    success: bool
-    message: str
-    nit: int
-    nfev: int
-    wall_time_s: float
-    seed: int
-    population: int
-    bounds_mm: tuple = field(default=TUBE_BOUNDS_MM)
-
-    def to_dict(self) -> dict:
-        return asdict(self)
-
-
-@dataclass(frozen=True, eq=False)
-class _TubeObjective:
-    reading: str
-    lengths_mm: tuple
-    design: Design
-    theta2: np.ndarray
-    config: ProblemConfig
-
-    def __call__(self, x):
-        cols, one = columns(x)
-        f = tube_terms(cols, self.reading, self.lengths_mm, self.design, self.theta2, self.config)["F"]
-        return for_scipy(f, one)
-
-
-def solve_paper_tube_de(reading: PaperReading, lengths_mm=(280.0, 104.0, 235.0, 164.0),
-                           design: Design | None = None, seed: int = 0, *,
-                           config: ProblemConfig | None = None, bounds_mm=TUBE_BOUNDS_MM,
-                           maxiter: int = 1000, tol: float = 1e-8) -> TubeDEResult:
-    """The paper's second DE stage (eqs 32-33) for fixed lengths: tube width, height and
-    wall (mm) within ``bounds_mm``, population 50. As printed, F_t = max stress + terms that
-    do not depend on the cross-section (module docstring): the DE runs to the largest tube."""
-    if reading not in PAPER_READINGS:
-        raise ValueError(f"reading = {reading!r}: expected one of {PAPER_READINGS}")
-    design = design or Design()
-    config = config or ProblemConfig(objective="paper")
-    theta2 = crank_grid(config.points)
-    fn = _TubeObjective(reading, tuple(float(v) for v in lengths_mm), design, theta2, config)
-    counted = Counted(fn)
-    init = paper_population(seed, bounds_mm)
-    t0 = time.perf_counter()
-    res = differential_evolution(counted, list(bounds_mm), init=init, seed=seed, maxiter=maxiter, tol=tol,
-                                 polish=False, vectorized=True, updating="deferred")
-    wall = time.perf_counter() - t0
-    x = np.asarray(res.x, dtype=float)
-    terms = {k: float(np.ravel(v)[0]) for k, v in tube_terms(x[:, None], reading, fn.lengths_mm, design,
-                                                                 theta2, config).items()}
-    # within 1 % of the upper bounds: the constant h4^2 + h5^2 (~2.6e5 for the paper's design)
-    # dwarfs FO (~0.1 MPa), so scipy's relative tol stops the search just short of the corner
-    upper = bool(np.all(x >= 0.99 * np.array([b[1] for b in bounds_mm])))
-    try:
-        TubeSection(x[0] / 1000, x[1] / 1000, x[2] / 1000)
-        valid = True
-    except ValueError:
-        valid = False
-    return TubeDEResult(
-        reading=reading, x=tuple(float(v) for v in x), max_stress_mpa=terms["FO"], area_mm2=terms["area_mm2"],
-        pseudo_objective=terms["F"], terms=terms, at_upper_bounds=upper,
-        success=bool(res.success) and valid, message=str(res.message), nit=int(res.nit),
-        nfev=counted.individuals, wall_time_s=wall, seed=seed, population=int(res.population.shape[0]),
-        bounds_mm=tuple(tuple(b) for b in bounds_mm))

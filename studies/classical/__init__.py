@@ -51,17 +51,20 @@ KINEMATIC_DESIGN = Design(load=ExternalLoad(force_n=1.0))
 BOX_TOLERANCE_MM = 1e-6
 
 
-def check_grid(owner: str, name: str, values, lo: float, hi: float, lo_open: bool, hi_open: bool = False) -> None:
+def check_grid(owner: str, name: str, values, lo: float, hi: float, lo_open: bool, hi_open: bool = False, *,
+               unit: str = "", meaning: str = "") -> None:
     """A grid of swings or time ratios: 1..MAX_GRID_VALUES distinct finite numbers in
     [lo, hi] (``lo_open``, ``hi_open``: without that end). Else FieldError naming
-    ``owner.name`` and the values, and for the option that set them the value refused."""
+    ``owner.name`` and the values, and for the option that set them the value refused and
+    the valid range, worded with the values' ``unit`` (e.g. "deg") and, after it, their
+    ``meaning`` when given."""
     def refuse(message, option_message):
         raise FieldError(f"{owner}.{name}{message}", name, "{option}" + option_message)
 
     shown = " ".join(f"{v:g}" for v in values) if isinstance(values, tuple) else repr(values)
-    swing = hi_open  # a swing below 180 deg; a time ratio up to MAX_TIME_RATIO
-    valid = (f"({lo:g}, {hi:g}) deg" if swing else
-             f"[{lo:g}, {hi:g}] (the slow stroke's time over the fast one's, >= 1 by definition)")
+    in_unit = f" {unit}" if unit else ""
+    valid = (f"{'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}{in_unit}"
+             + (f" ({meaning})" if meaning else ""))
     if isinstance(values, tuple) and len(values) > MAX_GRID_VALUES:
         refuse(f": {len(values)} values; expected at most {MAX_GRID_VALUES}",
                f": {len(values)} values; expected at most {MAX_GRID_VALUES}")
@@ -70,7 +73,7 @@ def check_grid(owner: str, name: str, values, lo: float, hi: float, lo_open: boo
         refuse(f" = {values!r}: expected 1..{MAX_GRID_VALUES} finite numbers", f" = {shown}: expected numbers")
     for v in values:
         if not math.isfinite(v) or v > hi or v < lo or (lo_open and v == lo) or (hi_open and v == hi):
-            refuse(f" = {values!r}: " + (f"each must be < {hi:g} deg" if v == hi else
+            refuse(f" = {values!r}: " + (f"each must be < {hi:g}{in_unit}" if v == hi else
                                           f"expected 1..{MAX_GRID_VALUES} finite numbers in "
                                           f"{'(' if lo_open else '['}{lo:g}, {hi:g}]"),
                    f" = {v:g}: expected values in {valid}")
@@ -117,8 +120,9 @@ class ClassicalConfig:
 
     def __post_init__(self):
         o = type(self).__name__
-        check_grid(o, "swings_deg", self.swings_deg, 0.0, 180.0, lo_open=True, hi_open=True)
-        check_grid(o, "time_ratios", self.time_ratios, 1.0, MAX_TIME_RATIO, lo_open=False)
+        check_grid(o, "swings_deg", self.swings_deg, 0.0, 180.0, lo_open=True, hi_open=True, unit="deg")
+        check_grid(o, "time_ratios", self.time_ratios, 1.0, MAX_TIME_RATIO, lo_open=False,
+                   meaning="the slow stroke's time over the fast one's, >= 1 by definition")
         for name, lo, hi in (("points", 8, MAX_POINTS), ("starts", 1, MAX_STARTS)):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:

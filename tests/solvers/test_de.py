@@ -120,18 +120,6 @@ def test_paper_reading_is_validated():
         de.solve_paper_de("literal", ProblemConfig(objective="paper", points=36))
 
 
-def test_section_stage_as_printed_runs_to_the_largest_tube():
-    printed = de.solve_paper_tube_de("printed", seed=0)
-    intended = de.solve_paper_tube_de("intended", seed=0)
-    assert printed.population == 50 and intended.population == 50
-    # the penalties do not depend on the section: F_t - FO is a constant
-    assert printed.pseudo_objective - printed.max_stress_mpa == pytest.approx(
-        printed.terms["F"] - printed.terms["FO"])
-    assert printed.at_upper_bounds and printed.area_mm2 > 10 * intended.area_mm2
-    allowable = Design().allowable_stress_pa / 1e6
-    assert intended.max_stress_mpa <= allowable * (1 + 1e-3)
-
-
 # --- DE on our problem --------------------------------------------------------------------------
 
 def test_group_violations_handle_nan_and_match_the_rows():

@@ -132,3 +132,22 @@ def test_the_family_construction_gives_crank_rockers_of_the_swing_time_ratio_and
             r1, r2, r3, r4 = r  # the crank turns fully: the three rotation conditions, typed here
             assert r2 == min(r) and min(r3 + r4 - r1 - r2, r1 + r4 - r2 - r3, r1 + r3 - r2 - r4) > 0
 
+
+
+@pytest.mark.parametrize("kwargs, config_says, option_says", [
+    ({}, "each must be < 90", "expected values in (0, 90)"),
+    ({"unit": "mm"}, "each must be < 90 mm", "expected values in (0, 90) mm"),
+    ({"unit": "mm", "meaning": "a length"}, "each must be < 90 mm", "expected values in (0, 90) mm (a length)"),
+])
+def test_the_grid_check_words_its_range_with_the_unit_and_meaning_it_is_given(kwargs, config_says, option_says):
+    """The wording comes from the caller: an open upper end is not taken to mean degrees."""
+    from studies.classical import check_grid
+    from studies.validate import FieldError
+
+    with pytest.raises(FieldError) as refused:
+        check_grid("Grid", "angles", (90.0,), 0.0, 90.0, lo_open=True, hi_open=True, **kwargs)
+    assert str(refused.value) == f"Grid.angles = (90.0,): {config_says}"
+    assert refused.value.for_option("--angles") == f"--angles = 90: {option_says}"
+    with pytest.raises(FieldError) as closed:  # a closed grid with a unit: the unit, no other meaning
+        check_grid("Grid", "ratios", (0.5,), 1.0, 5.0, lo_open=False, **kwargs)
+    assert closed.value.for_option("--ratios") == "--ratios = 0.5: " + option_says.replace("(0, 90)", "[1, 5]")
