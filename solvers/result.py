@@ -1,4 +1,7 @@
-"""One result type for every solver, with scipy.optimize.OptimizeResult's field names.
+"""One result type for every solver, with scipy.optimize.OptimizeResult's field names:
+:class:`SolveResult` holds the fields and the JSON every result shares, :class:`DesignResult`
+(one linkage) and :class:`solvers.multi_setting_result.MultiSettingResult` (the cohort device)
+add their own.
 
 ``success`` means the solver converged *and* the design passed the fine-grid check with the
 numpy model (:mod:`solvers.verify`); ``converged`` is the solver's own verdict alone.
@@ -7,7 +10,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import dataclass, field, fields, is_dataclass, replace
 
 import numpy as np
 
@@ -16,6 +19,9 @@ from formulation.time_ratio import stroke_times_mm
 
 
 NO_OPTIMUM = "no_optimum"  # the status of a result whose problem has no optimum
+#: a field's metadata key: the field holds constraint rows on the solver's grid, most of a
+#: result's size, written out by ``to_dict`` only when asked (``with_constraints``)
+SOLVER_ROWS = "solver_rows"
 
 
 def active_names(constraints: dict, tolerance: float) -> tuple:
@@ -39,10 +45,15 @@ def active_names(constraints: dict, tolerance: float) -> tuple:
 
 
 @dataclass(frozen=True)
-class DesignResult:
+class SolveResult:
+    """The fields every solver's result has, scipy's OptimizeResult names plus where it
+    started and how it was checked, and their JSON (:meth:`to_dict`), written once for
+    :class:`DesignResult` (one linkage) and :class:`solvers.multi_setting_result.MultiSettingResult`
+    (the cohort device): each adds its own fields and :meth:`derived` values."""
+
     solver: str
     objective: str
-    x: tuple  # link lengths r1..r4, mm
+    x: tuple  # the design's variables, mm
     fun: float  # objective in its reporting unit (deg, N m or mm), recomputed on the fine grid
     success: bool
     converged: bool
@@ -53,13 +64,33 @@ class DesignResult:
     wall_time_s: float
     x0: tuple | None = None  # start, mm
     seed: int | None = None
-    max_violation: float = math.inf  # fine grid, normalised units (0 = on the limit)
     verify_tolerance: float = 0.0
+    extra: dict = field(default_factory=dict, repr=False)
+
+    def derived(self) -> dict:
+        """Values computed from the fields, written by :meth:`to_dict` after them."""
+        return {}
+
+    def to_dict(self, with_constraints: bool = False) -> dict:
+        """Every field as JSON data (:func:`json_data`; the constraint rows only
+        ``with_constraints``), then :meth:`derived`."""
+        d = json_data(self, with_constraints)
+        d.update(json_data(self.derived()))
+        return d
+
+    def to_json(self, **kw) -> str:
+        return json.dumps(self.to_dict(**kw))
+
+
+@dataclass(frozen=True)
+class DesignResult(SolveResult):
+    """One linkage's result; ``x`` = link lengths r1..r4, mm."""
+
+    max_violation: float = math.inf  # fine grid, normalised units (0 = on the limit)
     rocker_range_deg: float = math.nan  # closed form (dead centres)
     transmission_angle_extremes_deg: tuple = (math.nan, math.nan)
-    constraints: dict = field(default_factory=dict, repr=False)  # group -> list, solver grid
+    constraints: dict = field(default_factory=dict, repr=False, metadata={SOLVER_ROWS: True})  # group -> list
     active: tuple = ()  # names of active rows at the solver's grid, e.g. "transmission_min[0]"
-    extra: dict = field(default_factory=dict, repr=False)
 
     def named_constraints(self) -> dict:
         """Every constraint row's value by name, ``{"transmission_min[137]": 0.21, ...}``
@@ -82,17 +113,9 @@ class DesignResult:
     def time_ratio(self) -> float:
         return self.stroke_times["time_ratio"]
 
-    def to_dict(self, with_constraints: bool = False) -> dict:
-        d = asdict(self)
-        d["lengths_mm"] = self.lengths_mm
+    def derived(self) -> dict:
         times = self.stroke_times
-        d["time_ratio"], d["slow_stroke"] = times["time_ratio"], times["slow_stroke"]
-        if not with_constraints:
-            d.pop("constraints")
-        return _finite_or_none(d)
-
-    def to_json(self, **kw) -> str:
-        return json.dumps(self.to_dict(**kw))
+        return {"lengths_mm": self.lengths_mm, "time_ratio": times["time_ratio"], "slow_stroke": times["slow_stroke"]}
 
 
 def without_optimum(result: "DesignResult", config) -> "DesignResult":
@@ -108,16 +131,23 @@ def without_optimum(result: "DesignResult", config) -> "DesignResult":
                    extra={**result.extra, "box_optimum": result.success})
 
 
-def _finite_or_none(obj):
-    """JSON has no NaN/inf: non-finite numbers become None."""
-    if isinstance(obj, dict):
-        return {k: _finite_or_none(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_finite_or_none(v) for v in obj]
-    if isinstance(obj, (np.floating, float)):
+def json_data(obj, with_rows: bool = True):
+    """``obj`` as JSON data in one pass: a dataclass as the dict of its fields (a field marked
+    :data:`SOLVER_ROWS` left out unless ``with_rows``, at any depth), dicts as dicts, lists,
+    tuples and arrays as lists, numpy numbers as Python's, and NaN and inf as None (JSON has
+    neither). The same data as ``dataclasses.asdict`` with the rows popped after, without
+    its deep copy of every field, the rows it then drops included."""
+    if isinstance(obj, (np.floating, float)):  # first: most of a result's numbers
         return float(obj) if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: json_data(v, with_rows) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_data(v, with_rows) for v in obj]
     if isinstance(obj, np.integer):
         return int(obj)
     if isinstance(obj, np.ndarray):
-        return _finite_or_none(obj.tolist())
+        return json_data(obj.tolist(), with_rows)
+    if is_dataclass(obj) and not isinstance(obj, type):
+        return {f.name: json_data(getattr(obj, f.name), with_rows) for f in fields(obj)
+                if with_rows or not f.metadata.get(SOLVER_ROWS)}
     return obj
