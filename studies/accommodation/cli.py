@@ -221,9 +221,3 @@ def execute(args, prepared) -> int:
                   f"holes {', '.join(f'{d:.2f}' for d in row['hole_spacings_mm']) or '-'} mm apart)")
     print(f"  wrote {', '.join(str(p) for p in paths)}")
     return 0
-
-
-def main(argv=None) -> int:
-    from ..cli import main as cli_main
-
-    return cli_main(["accommodation", *(sys.argv[1:] if argv is None else argv)])

@@ -267,9 +267,3 @@ def execute(args, prepared) -> int:
     else:
         print(f"3D skipped   {cad['reason']}" + ("" if "install" in cad["reason"] or args.no_cad else f" ({CAD_HINT})"))
     return 0
-
-
-def main(argv=None) -> int:
-    from ..cli import main as cli_main
-
-    return cli_main(["build", *(argv or [])])

@@ -1,6 +1,6 @@
 """``python -m studies.classical``: the same as ``ankle-design classical``."""
 import sys
 
-from .cli import main
+from ..cli import main
 
-sys.exit(main())
+sys.exit(main(["classical", *sys.argv[1:]]))

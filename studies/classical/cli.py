@@ -5,11 +5,9 @@ before anything is written), and the run with its printed findings and exit code
 verified design from any of its starts, 2 bad input."""
 from __future__ import annotations
 
-import sys
 import time
 
 from .. import engine
-from ..cli import main as cli_main
 from ..command import Command
 from . import ClassicalConfig, run_study
 from .outputs import write_outputs
@@ -36,7 +34,3 @@ COMMAND = Command(
     ClassicalConfig, execute=execute, out="results/classical",
     config_help="TOML file: ClassicalConfig's keys at the top level (swings_deg = [40.0, 80.0], time_ratios = "
     "[1.0, 1.2], ground_mm = 100.0, ...); options given here override it (default: none)")
-
-
-def main(argv=None) -> int:
-    return cli_main(["classical", *(argv if argv is not None else sys.argv[1:])])

@@ -1,6 +1,6 @@
 """``python -m studies.compare``: the same as ``ankle-design compare``."""
 import sys
 
-from .cli import main
+from ..cli import main
 
-sys.exit(main())
+sys.exit(main(["compare", *sys.argv[1:]]))

@@ -5,11 +5,9 @@ before anything is written), and the run with its printed findings and exit code
 no verified design over its seeds (:func:`unverified_rows`); 2 bad input."""
 from __future__ import annotations
 
-import sys
 import time
 
 from .. import engine
-from ..cli import main as cli_main
 from ..command import Command
 from . import PAPER_SOLVERS, CompareConfig, run_study
 from .outputs import write_outputs
@@ -47,8 +45,3 @@ COMMAND = Command(
     config_help="TOML file: CompareConfig's keys at the top level (seeds = [0, 1, 2], points = 720, "
     "ground_mm = 280.0, ...) and a [design] table (e.g. [design.load] force_n = 100, N); options given here "
     "override it (default: none)")
-
-
-def main(argv=None) -> int:
-    return cli_main(["compare", *(argv if argv is not None else sys.argv[1:])])
-

@@ -105,13 +105,3 @@ def execute(args, config: ReproduceConfig) -> int:
         print(f"ankle-design reproduce: error: section{'' if len(failed) == 1 else 's'} "
               f"{', '.join(failed)} failed; tracebacks in {out / RECORDS_DIR}/", file=sys.stderr)
     return 0 if summary["status"] == "ok" else 1
-
-
-def main(argv=None) -> int:
-    from ..cli import main as cli_main
-
-    return cli_main(["reproduce", *(argv or [])])
-
-
-if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))

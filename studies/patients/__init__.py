@@ -336,9 +336,3 @@ def execute(args, prepared: Prepared) -> int:
     if failed_redesign:
         print(f"ankle-design patients: error: a redesign did not end verified (see {paths[0]})", file=sys.stderr)
     return 1 if failed_redesign or failed_device else 0
-
-
-def main(argv=None) -> int:
-    from ..cli import main as cli_main
-
-    return cli_main(["patients", *(sys.argv[1:] if argv is None else argv)])

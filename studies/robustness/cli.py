@@ -5,7 +5,6 @@ starts (:func:`unverified_rows`); 2 bad input."""
 from __future__ import annotations
 
 import json
-import sys
 import time
 
 from .. import engine
@@ -55,13 +54,3 @@ COMMAND = Command(
            "--target-range-deg", "--jobs", "--out"),
     config_help="TOML file whose keys mirror RobustnessConfig (starts = 50, [[variants]] tables with name, "
     "target_range_deg, transmission_min_deg, ..., [design.load] ...); options given here override it (default: none)")
-
-
-def main(argv=None) -> int:
-    from ..cli import main as cli_main
-
-    return cli_main(["robustness", *(argv if argv is not None else sys.argv[1:])])
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -65,9 +65,3 @@ COMMAND = Command(
     "the study under DIR/records (a rerun reuses them)",
     order=("--lengths", "--samples", "--tolerance-mm", "--distribution", "--clearance-mm", "--allowed-deg", "--seed",
            "--load", "--out", "--json"))
-
-
-def main(argv=None) -> int:
-    from ..cli import main as cli_main
-
-    return cli_main(["tolerance", *(argv or [])])

@@ -6,7 +6,6 @@ before anything is written), and the run with its findings (or ``--json``) and e
 from __future__ import annotations
 
 import json
-import sys
 import time
 
 from .. import engine
@@ -42,13 +41,3 @@ COMMAND = Command(
     TradeoffConfig, execute=execute, out="results/tradeoff", json_help="print tradeoff.json's content as one JSON object",
     config_help="TOML file: TradeoffConfig's keys at the top level (objectives = [\"transmission\", \"compact\"], "
     "points = 11, ...); options given here override it (default: none)")
-
-
-def main(argv=None) -> int:
-    from ..cli import main as cli_main
-
-    return cli_main(["tradeoff", *(argv if argv is not None else sys.argv[1:])])
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -61,3 +61,17 @@ def test_the_command_line_and_the_config_agree_on_every_value(name, command, fie
         else:
             accepted_somewhere = True
     assert refused_somewhere and accepted_somewhere  # the values straddle a bound of this option
+
+
+@pytest.mark.parametrize("package, name", [("studies.compare", "compare"), ("studies.classical", "classical")])
+def test_python_m_a_study_package_is_its_subcommand(package, name, monkeypatch, capsys):
+    """``python -m studies.compare ARGS`` runs ``ankle-design compare ARGS``: its arguments
+    reach the subcommand, whose exit code it is."""
+    import runpy
+
+    monkeypatch.setattr("sys.argv", [package, "--points", "1", "--out", "never-written"])
+    with pytest.raises(SystemExit) as stop:
+        runpy.run_module(package, run_name="__main__")
+    assert stop.value.code == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"ankle-design {name}: error: --points = 1: expected a whole number in "), err
