@@ -8,6 +8,9 @@ the command gets:
 * its options, in field order (or ``Command.order``), each with its help, metavar, choices and
   how its text becomes the field's value (``Option.parse``: ``--seeds K`` -> the seeds
   ``range(K)``; ``Option.fields``: ``--bounds-mm LO HI`` -> ``lower_mm``, ``upper_mm``);
+  options of one ``Option.group`` exclude each other (``--paretic`` or ``--strength-fraction``);
+  a field marked :func:`nested` holds a config whose own fields carry options (accommodation's
+  ``uncertainty``: ``--uncertainty-draws`` sets its ``draws``), checked by that config;
 * ``--config FILE`` (when ``Command.config_help`` is given): the config from the TOML file
   (:func:`studies.config.load_config`, errors naming the dotted key), then the options given;
 * the engine's executor options (``--jobs``, ``--scheduler``) when the config has ``jobs`` and
@@ -45,7 +48,9 @@ class Option:
     ``{default:g}``), the field's default. ``parse(value, current)`` makes the field's value
     from the option's (``current``: the config's values so far, a dict); it raises ValueError
     ("expected ...") for a value it cannot read. ``fields`` names the fields an option of
-    several values sets, one value each; ``const`` makes a flag that sets the field to it."""
+    several values sets, one value each; ``const`` makes a flag that sets the field to it.
+    Options of the same ``group`` are mutually exclusive (one argparse group, added where
+    its first option is)."""
 
     flag: str
     help: str
@@ -56,6 +61,7 @@ class Option:
     parse: Callable[[Any, dict], Any] | None = None
     fields: tuple[str, ...] = ()
     const: Any = _VALUE
+    group: str | None = None
 
     @property
     def key(self) -> str:
@@ -114,6 +120,28 @@ class Arguments:
 def cli(*options) -> dict:
     """A field's metadata: the command-line options that set it."""
     return {"cli": options}
+
+
+def nested() -> dict:
+    """A field's metadata: it holds a config dataclass whose own fields carry options (their
+    values checked by that config, a refusal naming the option)."""
+    return {"cli_nested": True}
+
+
+def _default(f: dataclasses.Field):
+    return f.default if f.default is not dataclasses.MISSING else f.default_factory()
+
+
+def field_options(config: type, path: tuple = ()) -> list:
+    """(option, field, path) of every option of ``config``'s fields, in field order, a nested
+    config's in its place; ``path``: the field names from the command's config to the
+    config that has the field (``()``: its own)."""
+    found = []
+    for f in dataclasses.fields(config):
+        if f.metadata.get("cli_nested"):
+            found += field_options(type(_default(f)), (*path, f.name))
+        found += [(o, f, path) for o in f.metadata.get("cli", ())]
+    return found
 
 
 def shown(value) -> str:
@@ -175,10 +203,11 @@ class Command:
     json_help: str | None = None
     progress: bool = True
     order: tuple[str, ...] = ()
+    out_required: bool = False
 
     def _options(self) -> list:
-        """(option, field) of every config field's options, in field order."""
-        return [(o, f) for f in dataclasses.fields(self.config) for o in f.metadata.get("cli", ())]
+        """(option, field, path) of every config field's options (:func:`field_options`)."""
+        return field_options(self.config)
 
     @property
     def on_engine(self) -> bool:
@@ -191,10 +220,19 @@ class Command:
         if self.config_help:
             adders["--config"] = lambda: parser.add_argument("--config", metavar="FILE", default=None,
                                                              help=self.config_help)
-        for option, f in self._options():
-            default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
-            adders[option.key] = lambda o=option, d=default: o.add(parser, d)
-        adders["--out"] = lambda: parser.add_argument("--out", metavar="DIR", default=self.out, help=self.out_help)
+        groups = {}
+
+        def target(option):
+            if getattr(option, "group", None) is None:
+                return parser
+            if option.group not in groups:
+                groups[option.group] = parser.add_mutually_exclusive_group()
+            return groups[option.group]
+
+        for option, f, _ in self._options():
+            adders[option.key] = lambda o=option, d=_default(f): o.add(target(o), d)
+        adders["--out"] = lambda: parser.add_argument("--out", metavar="DIR", default=self.out,
+                                                      required=self.out_required, help=self.out_help)
         if self.on_engine:
             adders[EXECUTOR] = lambda: engine.add_executor_arguments(parser)
         if self.progress:
@@ -211,21 +249,32 @@ class Command:
         from .config import load_config
 
         base = load_config(self.config, getattr(args, "config", None))
-        current = {f.name: getattr(base, f.name) for f in dataclasses.fields(self.config)}
-        given = []
-        for option, f in self._options():
-            changes = option.changes(args, f.name, current)
-            current.update(changes)
+        options = self._options()
+        configs = {(): base}  # path -> the (nested) config of the file or the defaults
+        for path in sorted({p for _, _, p in options}, key=len):
+            for depth in range(1, len(path) + 1):
+                configs.setdefault(path[:depth], getattr(configs[path[:depth - 1]], path[depth - 1]))
+        current = {path: {f.name: getattr(c, f.name) for f in dataclasses.fields(c)} for path, c in configs.items()}
+        given = {path: [] for path in configs}
+        for option, f, path in options:
+            changes = option.changes(args, f.name, current[path])
+            current[path].update(changes)
             if changes and isinstance(option, Option):  # Arguments name their options themselves
-                given.append((option, tuple(changes), shown(getattr(args, option.dest)), changes))
+                given[path].append((option, tuple(changes), shown(getattr(args, option.dest)), changes))
         for name in ("jobs", "scheduler"):
             if self.on_engine and getattr(args, name, None) is not None:
-                current[name] = getattr(args, name)
-        changed = {k: v for k, v in current.items() if v is not getattr(base, k)}
-        try:
-            return dataclasses.replace(base, **changed) if changed else base
-        except ValueError as exc:
-            raise UsageError(naming_options(exc, self.config.__name__, given)) from None
+                current[()][name] = getattr(args, name)
+        for path in sorted(configs, key=len, reverse=True):  # the nested configs first, then their holders
+            config = configs[path]
+            changed = {k: v for k, v in current[path].items() if v is not getattr(config, k)}
+            try:
+                made = dataclasses.replace(config, **changed) if changed else config
+            except ValueError as exc:
+                raise UsageError(naming_options(exc, type(config).__name__, given[path])) from None
+            if path:
+                current[path[:-1]][path[-1]] = made
+            else:
+                return made
 
     def prepare(self, args):
         """Every check of the input, then the scheduler reached, then the output directory

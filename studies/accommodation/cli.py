@@ -1,5 +1,7 @@
 """``ankle-design accommodation``: who in a population a device fits, and the K crank settings
-that fit the most people.
+that fit the most people. Its options are generated (:mod:`studies.command`) from the fields of
+:class:`AccommodationRequest`: the study's own config's (:class:`AccommodationConfig`), the
+optimiser's, the uncertainty's (:class:`UncertaintyConfig`), each checked there once.
 
 The people are drawn from the published population model (:mod:`formulation.population_data`,
 :mod:`studies.accommodation.population`); each is checked as
@@ -18,127 +20,70 @@ sex and age band).
 """
 from __future__ import annotations
 
-import argparse
+import dataclasses
 import json
 import sys
 import time
+from dataclasses import dataclass, field
 
-from formulation.design import MIN_CRANK_HOLE_SPACING_MM, LinkLengths
-from formulation.grashof import require_crank_rocker
-from formulation.paper_values import PAPER_LENGTHS_MM
-from formulation.patient import FOOT_LENGTHS
-from formulation.population_data import AGE_BANDS, PARETIC_STAGES, ROM_SD_SOURCES
+from formulation.design import MIN_CRANK_HOLE_SPACING_MM
 
 from .. import engine
-from ..validate import UsageError, check_count, check_range, finite_float, naming, prepare_out_dir
-from . import population, settings
-from .study import (BLOCK_SIZE, MAX_END_MARGIN_DEG, MAX_PD_CORRELATION, MAX_PEOPLE, MAX_SETTINGS, MOUNTINGS,
-                    AccommodationConfig)
-from .uncertainty import MAX_DRAWS, UncertaintyConfig
+from ..command import Command, Option, cli, nested
+from ..validate import finite_float
+from . import settings
+from .study import AccommodationConfig
+from .uncertainty import UncertaintyConfig
 
 MAX_OPTIMIZED_SETTINGS = 5
 SHARE_CURVE_DEG = tuple(float(v) for v in range(0, 101, 2))  # share_vs_swing: one-setting devices of 0..100 deg
 
 
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    arg = parser.add_argument
-    arg("--people", type=int, default=10_000, help=f"people drawn, 1..{MAX_PEOPLE} (default: %(default)s)")
-    arg("--seed", type=int, default=0, help="seed of the population, 0..2**32-1 (default: %(default)s)")
-    arg("--sex", choices=population.SEX_CHOICES, default="both",
-        help="draw women, men or both (half each) (default: %(default)s)")
-    arg("--age-band", choices=("both", *AGE_BANDS), default="both",
-        help="age band of the ankle norms and of the height-mass correlation (both: half each) (default: %(default)s)")
-    arg("--rom-sd", choices=ROM_SD_SOURCES, default="boone_azen",
-        help="the ankle limits' SD assumed (Soucie 2011 gives none): Boone & Azen 4.1 / 5.9 deg, Roaas & "
-        "Andersson 5.8 / 7.5 deg (default: %(default)s)")
-    strength = parser.add_mutually_exclusive_group()
-    strength.add_argument("--strength-fraction", type=finite_float, default=1.0,
-                          help="every arm's torque as this fraction of the paper's 71 / 33 N m, in (0, 1] "
-                          "(default: %(default)s)")
-    strength.add_argument("--paretic", choices=PARETIC_STAGES, default=None,
-                          help="a paretic arm: the fraction uniform on Stock 2019's 0.37-0.43 (early) or "
-                          "0.74-0.80 (late) (default: healthy)")
-    arg("--foot-length", choices=FOOT_LENGTHS, default="ansur",
-        help="foot length on stature for the load arm: measured ANSUR II lines or de Leva's ratios "
-        "(default: %(default)s)")
-    arg("--pd-correlation", type=finite_float, default=0.0,
-        help=f"correlation of a person's plantar- and dorsiflexion limits, in [-{MAX_PD_CORRELATION:g}, "
-        f"{MAX_PD_CORRELATION:g}] (none published) (default: %(default)s)")
-    arg("--mounting", choices=MOUNTINGS, default="window_centre",
-        help="how the foot plate sits in the ankle's window (default: %(default)s)")
-    arg("--use-fraction", type=finite_float, default=0.8,
-        help="a setting fits only if its swing is at least this fraction of the person's P + D, in [0, 1] "
-        "(default: %(default)s)")
-    arg("--end-margin-deg", type=finite_float, default=0.0,
-        help=f"the swing must stop this far short of each passive end-range, deg, in [0, {MAX_END_MARGIN_DEG:g}] "
-        "(default: %(default)s: driven to both ends)")
-    device = parser.add_mutually_exclusive_group()
-    device.add_argument("--settings-deg", type=finite_float, nargs="+", default=None, metavar="DEG",
-                        help=f"crank settings of one common linkage (the --design's ground, coupler and rocker), "
-                        f"1..{MAX_SETTINGS} swings in deg, each verified on the 0.01 deg grid (default: the "
-                        "--design as it is)")
-    device.add_argument("--optimize-settings", type=int, default=None, metavar="K",
-                        help=f"find the 1..K settings (K in 1..{MAX_OPTIMIZED_SETTINGS}) of the --design's common "
-                        "linkage that fit the most people")
-    arg("--design", type=finite_float, nargs=4, default=list(PAPER_LENGTHS_MM), metavar=("R1", "R2", "R3", "R4"),
-        help="the device's ground, crank, coupler and rocker, mm (default: the paper's %(default)s)")
-    arg("--candidate-step-deg", type=finite_float, default=settings.CANDIDATE_STEP_DEG,
-        help="spacing of the optimiser's candidate swings, deg, in [0.01, 5] (default: %(default)s)")
-    arg("--min-hole-spacing-mm", type=finite_float, default=MIN_CRANK_HOLE_SPACING_MM,
-        help="the optimiser keeps its crank holes at least this far apart, mm, in [0, 100] (default: "
-        "%(default)s, the build pack's minimum)")
-    arg("--uncertainty-draws", type=int, default=UncertaintyConfig.draws,
-        help=f"draws of the model's uncertain inputs for the share's interval, 10..{MAX_DRAWS} (default: %(default)s)")
-    arg("--uncertainty-seed", type=int, default=UncertaintyConfig.seed,
-        help="seed of those draws, 0..2**32-1 (default: %(default)s)")
-    arg("--block-size", type=int, default=BLOCK_SIZE, help="people per record, 1..1000000 (default: %(default)s)")
-    arg("--out", metavar="DIR", required=True, help="output directory; records in DIR/records/")
-    arg("--json", action="store_true", help="print the summary as one JSON object")
-    arg("--no-figures", action="store_true", help="write no figures, only the tables, people.csv and "
-        "accommodation.json (faster for batches of runs)")
-    engine.add_executor_arguments(parser)
-    arg("--no-progress", action="store_true", help="no progress bar on stderr")
+@dataclass(frozen=True)
+class AccommodationRequest(AccommodationConfig):
+    """What ``ankle-design accommodation`` runs: the people and the device (the fields of
+    :class:`AccommodationConfig`, :attr:`study`), and with ``optimize_settings`` K the
+    optimiser's best 1..K settings of the device's common linkage (its candidates
+    ``candidate_step_deg`` apart, crank holes at least ``min_hole_spacing_mm`` apart), the
+    share's interval over the model's uncertain inputs (``uncertainty``), and the figures.
+    Validated on construction; the fields' metadata are the command's options."""
 
+    optimize_settings: int | None = field(default=None, metadata=cli(Option(
+        "--optimize-settings", f"find the 1..K settings (K in 1..{MAX_OPTIMIZED_SETTINGS}) of the --design's common "
+        "linkage that fit the most people", metavar="K", type=int, group="device")))
+    candidate_step_deg: float = field(default=settings.CANDIDATE_STEP_DEG, metadata=cli(Option(
+        "--candidate-step-deg", "spacing of the optimiser's candidate swings, deg, in [0.01, 5] (default: {default})",
+        type=finite_float)))
+    min_hole_spacing_mm: float = field(default=MIN_CRANK_HOLE_SPACING_MM, metadata=cli(Option(
+        "--min-hole-spacing-mm", "the optimiser keeps its crank holes at least this far apart, mm, in [0, 100] "
+        "(default: {default}, the build pack's minimum)", type=finite_float)))
+    uncertainty: UncertaintyConfig = field(default_factory=UncertaintyConfig, metadata=nested())
+    figures: bool = field(default=True, metadata=cli(Option(
+        "--no-figures", "write no figures, only the tables, people.csv and accommodation.json (faster for batches "
+        "of runs)", const=False)))
 
-def prepare(args):
-    """Every check of the input, then the output directory: (config, K or None, out)."""
-    check_count("--people", args.people, 1, MAX_PEOPLE, "people")
-    check_count("--seed", args.seed, 0, 2**32 - 1)
-    check_count("--block-size", args.block_size, 1, 1_000_000, "people per record")
-    if args.jobs is not None:
-        check_count("--jobs", args.jobs, 1, 256, "local processes")
-    check_range("--strength-fraction", args.strength_fraction, 0.0, 1.0, "", lo_open=True)
-    check_range("--use-fraction", args.use_fraction, 0.0, 1.0, "")
-    check_range("--candidate-step-deg", args.candidate_step_deg, 0.01, 5.0, "deg")
-    check_range("--min-hole-spacing-mm", args.min_hole_spacing_mm, 0.0, 100.0, "mm")
-    check_range("--pd-correlation", args.pd_correlation, -MAX_PD_CORRELATION, MAX_PD_CORRELATION, "")
-    check_range("--end-margin-deg", args.end_margin_deg, 0.0, MAX_END_MARGIN_DEG, "deg")
-    check_count("--uncertainty-draws", args.uncertainty_draws, 10, MAX_DRAWS)
-    check_count("--uncertainty-seed", args.uncertainty_seed, 0, 2**32 - 1)
-    with naming("--design"):
-        require_crank_rocker(LinkLengths.from_mm(*args.design))
-    common = (args.design[0], args.design[2], args.design[3])
-    settings_mm = (tuple(float(v) for v in args.design),)
-    k = None
-    if args.settings_deg is not None:
-        if not 1 <= len(args.settings_deg) <= MAX_SETTINGS:
-            raise UsageError(f"--settings-deg: {len(args.settings_deg)} values; expected 1..{MAX_SETTINGS} swings, deg")
-        if len(set(args.settings_deg)) != len(args.settings_deg):
-            raise UsageError(f"--settings-deg = {' '.join(f'{v:g}' for v in args.settings_deg)}: a setting repeats")
-        with naming("--settings-deg"):
-            settings_mm = tuple(settings.device_settings(common, args.settings_deg))
-    if args.optimize_settings is not None:
-        k = check_count("--optimize-settings", args.optimize_settings, 1, MAX_OPTIMIZED_SETTINGS, "settings")
-    engine.check_scheduler(args)
-    config = AccommodationConfig(people=args.people, seed=args.seed, sex=args.sex, age_band=args.age_band,
-                                 rom_sd=args.rom_sd, strength_fraction=args.strength_fraction, paretic=args.paretic,
-                                 pd_correlation=args.pd_correlation, foot_length=args.foot_length,
-                                 mounting=args.mounting, use_fraction=args.use_fraction,
-                                 end_margin_deg=args.end_margin_deg, settings_mm=settings_mm,
-                                 block_size=args.block_size, jobs=args.jobs, scheduler=args.scheduler)
-    uncertainty = UncertaintyConfig(draws=args.uncertainty_draws, seed=args.uncertainty_seed)
-    # the output directory after every other check: bad input writes nothing
-    return config, k, uncertainty, prepare_out_dir(args.out, "--out")
+    def __post_init__(self):
+        super().__post_init__()
+        k = self.optimize_settings
+        if k is not None:
+            if isinstance(k, bool) or not isinstance(k, int) or not 1 <= k <= MAX_OPTIMIZED_SETTINGS:
+                raise ValueError(f"optimize_settings = {k!r}: expected a whole number in 1..{MAX_OPTIMIZED_SETTINGS}")
+            if len(self.settings_mm) != 1:
+                raise ValueError(f"optimize_settings = {k!r}: expected a device of one setting, whose common "
+                                 f"linkage the optimiser sets (settings_mm has {len(self.settings_mm)})")
+        for name, lo, hi in (("candidate_step_deg", 0.01, 5.0), ("min_hole_spacing_mm", 0.0, 100.0)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not lo <= v <= hi:
+                raise ValueError(f"{name} = {v!r}: expected a finite number in [{lo:g}, {hi:g}]")
+        if not isinstance(self.uncertainty, UncertaintyConfig):
+            raise ValueError(f"uncertainty = {self.uncertainty!r}: expected an UncertaintyConfig")
+        if not isinstance(self.figures, bool):
+            raise ValueError(f"figures = {self.figures!r}: expected true or false")
+
+    @property
+    def study(self) -> AccommodationConfig:
+        """The study's own config: what its records depend on."""
+        return AccommodationConfig(**{f.name: getattr(self, f.name) for f in dataclasses.fields(AccommodationConfig)})
 
 
 def _pct(x) -> str:
@@ -180,12 +125,13 @@ def execute(args, prepared) -> int:
     from . import outputs
     from .run import optimize, run, summary, write_people_csv, write_summary
 
-    config, k, uncertainty, out = prepared
+    request, out = prepared
+    config, k = request.study, request.optimize_settings
     t0 = time.perf_counter()
     progress = not args.no_progress
     optimized = None
     if k is not None:
-        optimized = optimize(config, k, args.candidate_step_deg, out, progress, args.min_hole_spacing_mm)
+        optimized = optimize(config, k, request.candidate_step_deg, out, progress, request.min_hole_spacing_mm)
         if "failed" in optimized:
             return engine.report_errors("accommodation", optimized["failed"], optimized["candidates_dir"])
         acc = optimized["device_run"]
@@ -193,7 +139,7 @@ def execute(args, prepared) -> int:
         acc = run(config, out, progress)
     if acc.failed:
         return engine.report_errors("accommodation", list(acc.failed), out)
-    result = summary(acc, uncertainty)
+    result = summary(acc, request.uncertainty)
     if optimized is not None:
         result["optimized"] = {kk: v for kk, v in optimized.items() if kk != "device_run"}
         outputs.write_settings_outputs(out, optimized)
@@ -202,7 +148,7 @@ def execute(args, prepared) -> int:
                   f"people fitted, the device's own check {result['fitted']}", file=sys.stderr)
             return 1
     paths = [write_people_csv(acc), write_summary(out, result)]
-    paths += [] if args.no_figures else _figures(out, acc, result)
+    paths += _figures(out, acc, result) if request.figures else []
     if acc.reused_people:
         print(f"ankle-design accommodation: reused the finished records of {acc.reused_people} of "
               f"{config.people} people in {out / engine.RECORDS_DIR}", file=sys.stderr)
@@ -221,3 +167,13 @@ def execute(args, prepared) -> int:
                   f"holes {', '.join(f'{d:.2f}' for d in row['hole_spacings_mm']) or '-'} mm apart)")
     print(f"  wrote {', '.join(str(p) for p in paths)}")
     return 0
+
+
+COMMAND = Command(
+    AccommodationRequest, execute=execute, out=None, out_required=True,
+    out_help="output directory; records in DIR/records/", json_help="print the summary as one JSON object",
+    order=("--people", "--seed", "--sex", "--age-band", "--rom-sd", "--strength-fraction", "--paretic",
+           "--foot-length", "--pd-correlation", "--mounting", "--use-fraction", "--end-margin-deg", "--settings-deg",
+           "--optimize-settings", "--design", "--candidate-step-deg", "--min-hole-spacing-mm", "--uncertainty-draws",
+           "--uncertainty-seed", "--block-size", "--out", "--json", "--no-figures", "--jobs", "--no-progress"))
+prepare = COMMAND.prepare  # (AccommodationRequest, the output directory): every check, then the directory

@@ -18,17 +18,20 @@ Two kinds of run share the plan and the people:
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from formulation.design import Design
+from formulation.design import Design, LinkLengths
+from formulation.grashof import describe_failure
 from formulation.paper_values import PAPER_LENGTHS_MM
-from formulation.patient import LoadModel
+from formulation.patient import FOOT_LENGTHS, LoadModel
 from formulation.population_data import AGE_BANDS, PARETIC_STAGES, ROM_SD_SOURCES
 
 from .. import engine
+from ..command import Option, cli
 from ..engine.provenance import config_digest
+from ..validate import FieldError, finite_float
 from . import check, population, settings
 
 BLOCK_SIZE = 5000  # people per record (about 1.5 MB of JSON)
@@ -50,6 +53,18 @@ class PeopleBlock:
     size: int
 
 
+def _design_setting(lengths_mm, current) -> tuple:
+    """``--design R1 R2 R3 R4``: the device as it is, one setting."""
+    return (tuple(lengths_mm),)
+
+
+def _swing_settings(swings_deg, current) -> tuple:
+    """``--settings-deg``: one verified setting per swing, of the common linkage (ground,
+    coupler, rocker) of the design given (or the paper's)."""
+    r1, _, r3, r4 = current["settings_mm"][0]
+    return tuple(settings.device_settings((r1, r3, r4), swings_deg))
+
+
 @dataclass(frozen=True)
 class AccommodationConfig(engine.RunsOnExecutor):
     """The people (``people``, ``seed``, the population's ``sex``, ``age_band``, ``rom_sd``, the
@@ -57,23 +72,52 @@ class AccommodationConfig(engine.RunsOnExecutor):
     load model's foot length, how the foot plate is mounted, the ``use_fraction`` of the range
     a setting must exercise, the ``end_margin_deg`` it must keep clear of each end, and what
     is checked: the device ``settings_mm`` (one 4-tuple per setting, mm) or, for the
-    optimiser, ``candidates`` = (r1, r3, r4 in mm, candidate step in deg)."""
+    optimiser, ``candidates`` = (r1, r3, r4 in mm, candidate step in deg). The fields' metadata
+    are options of ``ankle-design accommodation`` (:mod:`studies.accommodation.cli`)."""
 
-    people: int = 10_000
-    seed: int = 0
-    sex: str = "both"
-    age_band: str = "both"
-    rom_sd: str = "boone_azen"
-    strength_fraction: float = 1.0
-    paretic: str | None = None
-    foot_length: str = "ansur"
-    pd_correlation: float = 0.0
-    mounting: str = "window_centre"
-    use_fraction: float = 0.8
-    end_margin_deg: float = 0.0
-    settings_mm: tuple = (tuple(PAPER_LENGTHS_MM),)
+    people: int = field(default=10_000, metadata=cli(Option(
+        "--people", f"people drawn, 1..{MAX_PEOPLE} (default: {{default}})", type=int)))
+    seed: int = field(default=0, metadata=cli(Option(
+        "--seed", "seed of the population, 0..2**32-1 (default: {default})", type=int)))
+    sex: str = field(default="both", metadata=cli(Option(
+        "--sex", "draw women, men or both (half each) (default: {default})", choices=population.SEX_CHOICES)))
+    age_band: str = field(default="both", metadata=cli(Option(
+        "--age-band", "age band of the ankle norms and of the height-mass correlation (both: half each) (default: "
+        "{default})", choices=("both", *AGE_BANDS))))
+    rom_sd: str = field(default="boone_azen", metadata=cli(Option(
+        "--rom-sd", "the ankle limits' SD assumed (Soucie 2011 gives none): Boone & Azen 4.1 / 5.9 deg, Roaas & "
+        "Andersson 5.8 / 7.5 deg (default: {default})", choices=ROM_SD_SOURCES)))
+    strength_fraction: float = field(default=1.0, metadata=cli(Option(
+        "--strength-fraction", "every arm's torque as this fraction of the paper's 71 / 33 N m, in (0, 1] (default: "
+        "{default})", type=finite_float, group="strength")))
+    paretic: str | None = field(default=None, metadata=cli(Option(
+        "--paretic", "a paretic arm: the fraction uniform on Stock 2019's 0.37-0.43 (early) or 0.74-0.80 (late) "
+        "(default: healthy)", choices=PARETIC_STAGES, group="strength")))
+    foot_length: str = field(default="ansur", metadata=cli(Option(
+        "--foot-length", "foot length on stature for the load arm: measured ANSUR II lines or de Leva's ratios "
+        "(default: {default})", choices=FOOT_LENGTHS)))
+    pd_correlation: float = field(default=0.0, metadata=cli(Option(
+        "--pd-correlation", f"correlation of a person's plantar- and dorsiflexion limits, in [-{MAX_PD_CORRELATION:g}, "
+        f"{MAX_PD_CORRELATION:g}] (none published) (default: {{default}})", type=finite_float)))
+    mounting: str = field(default="window_centre", metadata=cli(Option(
+        "--mounting", "how the foot plate sits in the ankle's window (default: {default})", choices=MOUNTINGS)))
+    use_fraction: float = field(default=0.8, metadata=cli(Option(
+        "--use-fraction", "a setting fits only if its swing is at least this fraction of the person's P + D, in "
+        "[0, 1] (default: {default})", type=finite_float)))
+    end_margin_deg: float = field(default=0.0, metadata=cli(Option(
+        "--end-margin-deg", f"the swing must stop this far short of each passive end-range, deg, in [0, "
+        f"{MAX_END_MARGIN_DEG:g}] (default: {{default}}: driven to both ends)", type=finite_float)))
+    # --design first: --settings-deg then takes its common linkage
+    settings_mm: tuple = field(default=(tuple(PAPER_LENGTHS_MM),), metadata=cli(
+        Option("--design", f"the device's ground, crank, coupler and rocker, mm (default: the paper's "
+               f"{list(PAPER_LENGTHS_MM)})", metavar=("R1", "R2", "R3", "R4"), nargs=4, type=finite_float,
+               parse=_design_setting),
+        Option("--settings-deg", f"crank settings of one common linkage (the --design's ground, coupler and "
+               f"rocker), 1..{MAX_SETTINGS} swings in deg, each verified on the 0.01 deg grid (default: the --design "
+               "as it is)", metavar="DEG", nargs="+", type=finite_float, parse=_swing_settings, group="device")))
     candidates: tuple | None = None
-    block_size: int = BLOCK_SIZE
+    block_size: int = field(default=BLOCK_SIZE, metadata=cli(Option(
+        "--block-size", "people per record, 1..1000000 (default: {default})", type=int)))
     check_points: int = 3600
     jobs: int | None = 1
     scheduler: str | None = None
@@ -104,10 +148,29 @@ class AccommodationConfig(engine.RunsOnExecutor):
         if not 0.0 <= self.end_margin_deg <= MAX_END_MARGIN_DEG:
             raise ValueError(f"end_margin_deg = {self.end_margin_deg!r}: expected a number in "
                              f"[0, {MAX_END_MARGIN_DEG:g}] deg")
-        if self.candidates is None and not 1 <= len(self.settings_mm) <= MAX_SETTINGS:
-            raise ValueError(f"settings_mm: {len(self.settings_mm)} settings; expected 1..{MAX_SETTINGS}")
+        self._check_settings()
         self.load_model  # validates foot_length
         self.executor  # validates jobs and scheduler
+
+    def _check_settings(self) -> None:
+        """1..MAX_SETTINGS distinct settings (but for the optimiser's candidates), each a
+        crank-rocker; refused naming ``settings_mm`` (the command line: the option)."""
+        n = len(self.settings_mm)
+        if self.candidates is None and not 1 <= n <= MAX_SETTINGS:
+            raise FieldError(f"settings_mm: {n} settings; expected 1..{MAX_SETTINGS}", "settings_mm",
+                             f"{{option}}: {n} values; expected 1..{MAX_SETTINGS} swings, deg")
+        if len(set(map(tuple, self.settings_mm))) != n:
+            raise FieldError(f"settings_mm = {self.settings_mm!r}: a setting repeats", "settings_mm",
+                             "{option}: a setting repeats")
+        for k, lengths in enumerate(self.settings_mm):
+            try:
+                why = describe_failure(LinkLengths.from_mm(*lengths))
+            except (TypeError, ValueError) as exc:  # not four lengths, or one out of range
+                why = f"expected four link lengths in mm ({' '.join(str(exc).split())})"
+            if why is not None:
+                shown = " ".join(f"{v:g}" for v in lengths)
+                raise FieldError(f"settings_mm[{k}] = {tuple(lengths)!r}: {why}", "settings_mm",
+                                 f"{{option}} = {shown}: {why}")
 
     @property
     def load_model(self) -> LoadModel:

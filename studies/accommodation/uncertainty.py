@@ -32,12 +32,13 @@ at each input's low and high end, the others at their nominal values, largest sp
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from formulation import population_data as pdata
 
+from ..command import Option, cli
 from .closed_form import fit_probability
 
 SD_RANGE = ("boone_azen", "roaas_andersson")
@@ -53,8 +54,11 @@ CURVE_NODES = 4  # quadrature nodes a piece for the curve: within 4e-5 of the co
 class UncertaintyConfig:
     """The outer Monte Carlo: how many draws, its seed, and the inputs' ranges (module docstring)."""
 
-    draws: int = 2000
-    seed: int = 0
+    draws: int = field(default=2000, metadata=cli(Option(
+        "--uncertainty-draws", f"draws of the model's uncertain inputs for the share's interval, 10..{MAX_DRAWS} "
+        "(default: {default})", type=int)))
+    seed: int = field(default=0, metadata=cli(Option(
+        "--uncertainty-seed", "seed of those draws, 0..2**32-1 (default: {default})", type=int)))
     build_tolerance_deg: float = 1.0
     pd_correlation_range: tuple = pdata.pd_correlation_bounds()
 

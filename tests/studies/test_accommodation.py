@@ -299,7 +299,9 @@ def test_every_option_of_the_command_reaches_the_study(tmp_path):
             "--out", str(tmp_path / "out")]
     args = cli._parse(cli.build_parser("accommodation"), argv)
     args._argv = argv
-    config, k, uncertainty, out = acc_cli.prepare(args)
+    request, out = acc_cli.prepare(args)
+    config, k, uncertainty = request.study, request.optimize_settings, request.uncertainty
+    assert type(config).__name__ == "AccommodationConfig"  # the study's own config, what its records hold
     assert (config.people, config.seed, config.sex, config.age_band, config.rom_sd, config.paretic,
             config.pd_correlation, config.foot_length, config.mounting, config.use_fraction, config.end_margin_deg,
             config.block_size, config.jobs) == (50, 3, "female", "20-44", "roaas_andersson", "early", 0.2, "de_leva",

@@ -1,53 +1,84 @@
-"""The generated commands check a value once, in the config: for every whole-number option
-of the commands generated from a config (studies/command.py), the command line accepts a value
-exactly when the config does, and a refusal names the option typed (the CLI) where the config
-names its field (the Python API). The values tried straddle every bound the configs have."""
+"""The generated commands check a value once, in the config: for every whole-number and
+real-number option of the commands generated from a config (studies/command.py), a nested
+config's included, the command line accepts a value exactly when the config does, and a
+refusal names the option typed (the CLI) where the config names its field (the Python API).
+The values tried straddle every bound the configs have. And the generator's own features:
+options of a group exclude each other, a nested config's options set its fields."""
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import importlib
+from dataclasses import dataclass, field
 
 import pytest
 
 from studies import cli
-from studies.command import Option
-from studies.validate import UsageError
+from studies.command import Command, Option, cli as cli_options, field_options, nested
+from studies.validate import UsageError, finite_float
 
 GENERATED = [name for name, (module, _) in cli.SUBCOMMANDS.items()
              if hasattr(importlib.import_module(module), "COMMAND")]
-#: around every count bound of the five configs: 0, 1, 2, 5, 8, 64, 100, 200, 1000, 3600, 10**5, 2**32
-VALUES = (-1, 0, 1, 2, 3, 4, 5, 7, 8, 63, 64, 65, 100, 101, 199, 200, 201, 1000, 1001, 3600, 3601, 100_000,
-          100_001, 200_000, 200_001, 2**32 - 1, 2**32)
+#: around every count bound of the configs: 0, 1, 2, 5, 8, 10, 64, 100, 200, 1000, 3600, 10**5, 10**6, 10**7, 2**32
+WHOLE = (-1, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 63, 64, 65, 100, 101, 199, 200, 201, 1000, 1001, 3600, 3601,
+         100_000, 100_001, 200_000, 200_001, 1_000_000, 1_000_001, 10_000_000, 10_000_001, 2**32 - 1, 2**32)
+#: around every bound of the real-number options: 0, 0.01, 0.9, 1, 5, 20, 90, 100, 180, 360, 2000, 10**4
+REAL = (-1e308, -361.0, -360.0, -1.0, -0.95, -0.9, -0.5, 0.0, 0.005, 0.01, 0.5, 0.9, 0.95, 1.0, 1.5, 4.0, 5.0,
+        5.5, 10.0, 20.0, 20.5, 89.0, 90.0, 91.0, 100.0, 100.5, 179.0, 180.0, 360.0, 361.0, 1999.0, 2000.0, 2001.0,
+        10_000.0, 10_001.0, 1e308)
+#: the options each command needs on every line (accommodation's --out is required; it is never written: the
+#: test checks the config, not the run)
+REQUIRED = {"accommodation": ["--out", "never-written"]}
 
 
-def _whole_number_options(command):
-    """(field name, option) of each option that sets one field to the whole number typed."""
-    return [(f.name, o) for f in dataclasses.fields(command.config) for o in f.metadata.get("cli", ())
-            if isinstance(o, Option) and o.type is int and o.parse is None and not o.fields]
+def _number_options(command):
+    """(config type, field name, option, values) of each option that sets one field of the
+    command's config, or of a config nested in it, to the one number typed."""
+    found = []
+    for option, f, path in field_options(command.config):
+        if not isinstance(option, Option) or option.parse is not None or option.fields or option.nargs:
+            continue
+        owner = command.config
+        for name in path:
+            owner = type(next(g for g in dataclasses.fields(owner) if g.name == name).default_factory())
+        if option.type is int:
+            found.append((owner, f.name, option, WHOLE))
+        elif option.type is finite_float:
+            found.append((owner, f.name, option, REAL))
+    return found
 
 
 def _cases():
     for name in GENERATED:
         command = importlib.import_module(cli.SUBCOMMANDS[name][0]).COMMAND
-        for field, option in _whole_number_options(command):
-            yield pytest.param(name, command, field, option, id=f"{name}{option.flag}")
+        for owner, field_name, option, values in _number_options(command):
+            yield pytest.param(name, command, owner, field_name, option, values, id=f"{name}{option.flag}")
 
 
-def test_the_five_study_commands_are_generated():
-    assert {"compare", "robustness", "tolerance", "tradeoff", "classical"} <= set(GENERATED)
+def test_the_study_commands_are_generated():
+    assert {"compare", "robustness", "tolerance", "tradeoff", "classical", "accommodation"} <= set(GENERATED)
 
 
-@pytest.mark.parametrize("name, command, field, option", list(_cases()))
-def test_the_command_line_and_the_config_agree_on_every_value(name, command, field, option):
+def test_the_moved_commands_whole_and_real_number_options_are_all_tried():
+    tried = {p.id for p in _cases()}
+    assert {"accommodation--people", "accommodation--uncertainty-draws", "accommodation--optimize-settings",
+            "accommodation--use-fraction", "accommodation--min-hole-spacing-mm", "accommodation--end-margin-deg",
+            "accommodation--pd-correlation", "accommodation--strength-fraction",
+            "accommodation--candidate-step-deg"} <= tried
+
+
+@pytest.mark.parametrize("name, command, owner, field, option, values", list(_cases()))
+def test_the_command_line_and_the_config_agree_on_every_value(name, command, owner, field, option, values):
     parser = cli.build_parser(name)
     refused_somewhere = accepted_somewhere = False
-    for value in VALUES:
+    for value in values:
         try:
-            command.config(**{field: value})
+            owner(**{field: value})
             api = None
         except ValueError as exc:
             api = str(exc)
-        args = parser.parse_args([name, option.flag, str(value)])
+        typed = repr(value) if isinstance(value, float) else str(value)
+        args = parser.parse_args([name, *REQUIRED.get(name, []), f"{option.flag}={typed}"])
         try:
             command.config_from_args(args)
             line = None
@@ -57,10 +88,61 @@ def test_the_command_line_and_the_config_agree_on_every_value(name, command, fie
         if api is not None:
             refused_somewhere = True
             assert field in api and option.flag not in api, api  # the API names the field
-            assert line.startswith(f"{option.flag} = {value}: "), line  # the command line, the option typed
+            # the command line: the option and the value typed ("--ground-mm: ProblemConfig.ground_mm = ..."
+            # where a config the value is passed on to refused it)
+            assert line.startswith(f"{option.flag} = {typed}") or (line.startswith(f"{option.flag}: ")
+                                                                  and f" = {typed}" in line), line
         else:
             accepted_somewhere = True
     assert refused_somewhere and accepted_somewhere  # the values straddle a bound of this option
+
+
+@dataclass(frozen=True)
+class _Inner:
+    draws: int = field(default=5, metadata=cli_options(Option("--draws", "draws (default: {default})", type=int)))
+
+    def __post_init__(self):
+        if not 1 <= self.draws <= 9:
+            raise ValueError(f"draws = {self.draws!r}: expected a whole number in 1..9")
+
+
+@dataclass(frozen=True)
+class _Outer:
+    fraction: float = field(default=1.0, metadata=cli_options(Option(
+        "--fraction", "f (default: {default})", type=finite_float, group="strength")))
+    stage: str | None = field(default=None, metadata=cli_options(Option(
+        "--stage", "s", choices=("early", "late"), group="strength")))
+    inner: _Inner = field(default_factory=_Inner, metadata=nested())
+    seed: int = field(default=0, metadata=cli_options(Option("--seed", "seed (default: {default})", type=int)))
+
+    def __post_init__(self):
+        if not isinstance(self.inner, _Inner):
+            raise ValueError(f"inner = {self.inner!r}: expected an _Inner")
+
+
+def _parsed(*argv):
+    command = Command(_Outer, progress=False)
+    parser = argparse.ArgumentParser(prog="t", exit_on_error=False)
+    command.add_arguments(parser)
+    return command, parser, parser.parse_args(list(argv))
+
+
+def test_options_of_one_group_exclude_each_other_and_each_alone_is_taken():
+    command, parser, args = _parsed("--stage", "late")
+    assert command.config_from_args(args) == _Outer(stage="late")
+    assert command.config_from_args(_parsed("--fraction", "0.5")[2]) == _Outer(fraction=0.5)
+    with pytest.raises(argparse.ArgumentError, match="not allowed with argument"):
+        parser.parse_args(["--stage", "late", "--fraction", "0.5"])
+    assert "[--fraction FRACTION | --stage {early,late}]" in " ".join(parser.format_usage().split())
+
+
+def test_a_nested_config_s_option_sets_its_field_and_its_refusal_names_the_option():
+    command, _, args = _parsed("--draws", "7", "--seed", "3")
+    assert command.config_from_args(args) == _Outer(inner=_Inner(draws=7), seed=3)
+    assert command.config_from_args(_parsed()[2]) == _Outer()
+    with pytest.raises(UsageError) as refused:
+        command.config_from_args(_parsed("--draws", "10")[2])
+    assert str(refused.value) == "--draws = 10: expected a whole number in 1..9"
 
 
 @pytest.mark.parametrize("package, name", [("studies.compare", "compare"), ("studies.classical", "classical")])
