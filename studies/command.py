@@ -46,9 +46,9 @@ _VALUE = object()  # Option.const of an option that takes a value
 class Option:
     """One command-line option of a config field. ``help`` may hold ``{default}`` (or
     ``{default:g}``), the field's default. ``parse(value, current)`` makes the field's value
-    from the option's (``current``: the config's values so far, a dict); it raises ValueError
-    ("expected ...") for a value it cannot read. ``fields`` names the fields an option of
-    several values sets, one value each; ``const`` makes a flag that sets the field to it.
+    from the option's (``current``: the config's values so far, a dict), or a dict of the fields
+    it sets (an option that reads a file); it raises ValueError ("expected ...") for a value it
+    cannot read. ``fields`` names the fields an option of several values sets, one value each; ``const`` makes a flag that sets the field to it.
     Options of the same ``group`` are mutually exclusive (one argparse group, added where
     its first option is)."""
 
@@ -96,6 +96,8 @@ class Option:
                 text = " ".join(str(exc).split())
                 raise UsageError(f"{self.flag} = {shown(getattr(args, self.dest))}: {text}" if text.startswith(
                     "expected") else f"{self.flag}: {text}") from None
+            if isinstance(value, dict):
+                return value
         elif isinstance(value, list):
             value = tuple(value)
         return dict(zip(self.fields, value)) if self.fields else {name: value}
@@ -178,7 +180,10 @@ def naming_options(error: ValueError, owner: str, given: list) -> str:
         for name in fields:
             for token in (f"{owner}.{name}", name):
                 if message.startswith(f"{token} = {values.get(name)!r}"):
-                    found.append((-1, f"{option.key} = {typed}" + message[len(f"{token} = {values[name]!r}"):]))
+                    rest = message[len(f"{token} = {values[name]!r}"):]
+                    # an option of several fields says which of its values was refused
+                    found.append((-1, f"{option.key}: {name} = {values[name]!r}{rest}" if len(fields) > 1
+                                  else f"{option.key} = {typed}{rest}"))
                 elif message.startswith(token) and message[len(token):len(token) + 1] in (" ", ":", "["):
                     found.append((0, option.key + message[len(token):]))
             hit = re.search(rf"\b{re.escape(name)}\b", message)
@@ -191,7 +196,10 @@ def naming_options(error: ValueError, owner: str, given: list) -> str:
 class Command:
     """A study's subcommand (module docstring). ``study``: the engine module run by the
     default execute; ``help``: the line in ``ankle-design --help`` (a command of another
-    package; the built-in ones have theirs in studies/cli.py's table)."""
+    package; the built-in ones have theirs in studies/cli.py's table). ``check(config, args)``:
+    the study's own checks past its config's, after them and before the output directory is
+    made; ``prepare`` then returns ``(config, what check returned)`` (build: the checked build,
+    every refusal of the device before ``--out`` is touched), the directory at ``args.out``."""
 
     config: type
     execute: Callable | None = None
@@ -204,6 +212,7 @@ class Command:
     progress: bool = True
     order: tuple[str, ...] = ()
     out_required: bool = False
+    check: Callable | None = None
 
     def _options(self) -> list:
         """(option, field, path) of every config field's options (:func:`field_options`)."""
@@ -285,8 +294,10 @@ class Command:
         config = self.config_from_args(args)
         if self.on_engine:
             engine.check_scheduler(args)
+        checked = self.check(config, args) if self.check is not None else None
         out = getattr(args, "out", None)
-        return config, (prepare_out_dir(out, "--out") if out is not None else None)
+        out = prepare_out_dir(out, "--out") if out is not None else None
+        return (config, checked) if self.check is not None else (config, out)
 
     def run(self, args, prepared) -> int:
         return (self.execute or self.run_on_engine)(args, prepared)

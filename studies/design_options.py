@@ -17,16 +17,21 @@ def add_lengths_argument(parser: argparse.ArgumentParser) -> None:
                         "(0, 2000], a crank-rocker (default: the paper's %(default)s)")
 
 
+#: the help of --load, --load-arm and --load-direction, ``{default}`` their default (the
+#: options of build's config, studies/build/__init__.py, say the same)
+LOAD_HELP = (f"external load F_E on the rocker, N, in (0, {MAX_LOAD_FORCE_N:g}] (default: {{default:.2f}}, the "
+             "foot + shank weight of the 150 kg subject)",
+             f"arm r_E of F_E from the rocker pivot O4 along the rocker, mm, in (0, {1000 * MAX_LOAD_ARM_M:g}] "
+             "(default: {default})",
+             "direction of F_E from +X2, degrees, in [-360, 360] (default: {default}, down)")
+
+
 def add_load_arguments(parser: argparse.ArgumentParser) -> None:
     d = ExternalLoad()
-    parser.add_argument("--load", type=finite_float, default=d.force_n, metavar="N",
-                        help=f"external load F_E on the rocker, N, in (0, {MAX_LOAD_FORCE_N:g}] "
-                        "(default: %(default).2f, the foot + shank weight of the 150 kg subject)")
-    parser.add_argument("--load-arm", type=finite_float, default=1000 * d.arm_m, metavar="MM",
-                        help="arm r_E of F_E from the rocker pivot O4 along the rocker, mm, in "
-                        f"(0, {1000 * MAX_LOAD_ARM_M:g}] (default: %(default)s)")
-    parser.add_argument("--load-direction", type=finite_float, default=d.direction_deg, metavar="DEG",
-                        help="direction of F_E from +X2, degrees, in [-360, 360] (default: %(default)s, down)")
+    for flag, metavar, default, text in zip(("--load", "--load-arm", "--load-direction"), ("N", "MM", "DEG"),
+                                            (d.force_n, 1000 * d.arm_m, d.direction_deg), LOAD_HELP):
+        parser.add_argument(flag, type=finite_float, default=default, metavar=metavar,
+                            help=text.format(default=default))
 
 
 def design_from_args(args) -> Design:

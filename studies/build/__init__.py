@@ -30,9 +30,13 @@ write. The pack is written into a temporary sibling directory and renamed into p
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from formulation.design import MAX_LINK_LENGTH_M, MAX_LOAD_ARM_M, MAX_LOAD_FORCE_N, MAX_TUBE_M, ExternalLoad
+
+from ..command import Option, cli
+from ..design_options import LOAD_HELP
+from ..validate import finite_float
 
 MAX_SETTINGS = 6
 MAX_ALLOWED_SWING_DEG = 10.0
@@ -70,7 +74,8 @@ class BuildConfig:
     the crank angle of the STEP and the assembly sheet. ``transmission_deg`` are the design
     limits of the transmission angle the rounded device must keep, unless
     ``allow_poor_transmission``. The handle's shaft sits ``chain_centre_mm`` from O2 in the
-    direction ``handle_deg``; its arm is ``handle_arm_mm`` long.
+    direction ``handle_deg``; its arm is ``handle_arm_mm`` long. The fields' metadata are
+    options of ``ankle-design build`` (:mod:`studies.build.cli`: the device's own options).
     """
 
     ground_mm: float = 280.0
@@ -78,20 +83,45 @@ class BuildConfig:
     coupler_mm: float = 235.0
     rocker_mm: float = 164.0
     setting_labels: tuple = ()
-    load_n: float = ExternalLoad().force_n
-    load_arm_mm: float = 82.0
-    load_direction_deg: float = -90.0
-    tube_mm: tuple | None = None
-    allowed_swing_deg: float = 1.0
-    crank_deg: float = 0.0
-    chain_centre_mm: float = 300.0
-    clearance_points: int = 1080
-    layers: tuple | None = None
+    # after the device's options (a cohort device's file may carry its load): --load given wins
+    load_n: float = field(default=ExternalLoad().force_n, metadata=cli(Option(
+        "--load", LOAD_HELP[0], metavar="N", type=finite_float)))
+    load_arm_mm: float = field(default=82.0, metadata=cli(Option(
+        "--load-arm", LOAD_HELP[1], metavar="MM", type=finite_float)))
+    load_direction_deg: float = field(default=-90.0, metadata=cli(Option(
+        "--load-direction", LOAD_HELP[2], metavar="DEG", type=finite_float)))
+    tube_mm: tuple | None = field(default=None, metadata=cli(Option(
+        "--tube", "tube width (across the plane), height (in-plane depth) and wall, mm (default: the lightest "
+        "catalogue tube that passes the stress check)", metavar=("W", "H", "T"), nargs=3, type=finite_float)))
+    allowed_swing_deg: float = field(default=1.0, metadata=cli(Option(
+        "--allowed-deg", f"swing tolerance the hole spacing must hold, +-DEG, in (0, {MAX_ALLOWED_SWING_DEG:g}] "
+        "(default: {default})", metavar="DEG", type=finite_float)))
+    crank_deg: float = field(default=0.0, metadata=cli(Option(
+        "--crank-deg", "crank angle of the assembly model and sheet, deg, in [-360, 360] (default: {default})",
+        metavar="DEG", type=finite_float)))
+    chain_centre_mm: float = field(default=300.0, metadata=cli(Option(
+        "--chain-centre-mm", f"the handle's shaft from O2, mm, in [{MIN_CHAIN_CENTRE_MM:g}, {MAX_CHAIN_CENTRE_MM:g}] "
+        "(default: {default})", metavar="MM", type=finite_float)))
+    clearance_points: int = field(default=1080, metadata=cli(Option(
+        "--points", f"crank angles of the clearance check, {MIN_CLEARANCE_POINTS}..{MAX_CLEARANCE_POINTS}, plus the "
+        "dead centres (default: {default}: the handle turns 3 times as fast)", metavar="N", type=int)))
+    layers: tuple | None = field(default=None, metadata=cli(Option(
+        "--layers", "plane of ground (the frame, 0), crank, coupler, rocker (1..7); joined links in different "
+        "planes (default: chosen so that everything clears)", metavar=("G", "C", "K", "R"), nargs=4, type=int)))
     source: str = "design"
-    transmission_deg: tuple = DEFAULT_TRANSMISSION_DEG
-    allow_poor_transmission: bool = False
-    handle_deg: float = 90.0
-    handle_arm_mm: float = 100.0
+    transmission_deg: tuple = field(default=DEFAULT_TRANSMISSION_DEG, metadata=cli(Option(
+        "--transmission-deg", "transmission-angle limits the device must keep, deg, MIN in [0, 90], MAX in [90, "
+        f"180] (default: {DEFAULT_TRANSMISSION_DEG[0]:g} {DEFAULT_TRANSMISSION_DEG[1]:g}, the optimiser's)",
+        metavar=("MIN", "MAX"), nargs=2, type=finite_float)))
+    allow_poor_transmission: bool = field(default=False, metadata=cli(Option(
+        "--allow-poor-transmission", "build a device whose transmission angle leaves the limits, printing its "
+        "angles", const=True)))
+    handle_deg: float = field(default=90.0, metadata=cli(Option(
+        "--handle-deg", "direction of the handle's shaft from O2, deg from O2->O4, in [-360, 360] (default: "
+        "{default}, straight up)", metavar="DEG", type=finite_float)))
+    handle_arm_mm: float = field(default=100.0, metadata=cli(Option(
+        "--handle-arm-mm", f"the handle's arm, shaft to grip, mm, in [{MIN_HANDLE_ARM_MM:g}, {MAX_HANDLE_ARM_MM:g}] "
+        "(default: {default})", metavar="MM", type=finite_float)))
 
     def __post_init__(self):
         o = type(self).__name__

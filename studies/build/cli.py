@@ -1,73 +1,28 @@
-"""`ankle-design build`: its options, the config they make, the checked build (every refusal
-happens in ``prepare``, before anything is written) and the pack written. The pack's
-writers (ezdxf, matplotlib) are imported only when a build runs, not for ``--help``."""
+"""`ankle-design build`: its options, generated (:mod:`studies.command`) from the fields of
+:class:`BuildRequest` (the device: ``--design`` or ``--from-json`` with ``--settings-count``)
+and of :class:`studies.build.BuildConfig` (the section, load, handle, layers, ...), each value
+checked once by those configs; the checked build (every refusal happens in ``prepare``, before
+anything is written) and the pack written. The pack's writers (ezdxf, matplotlib) are
+imported only when a build runs, not for ``--help``."""
 from __future__ import annotations
 
-import argparse
+import dataclasses
 import json
 import math
 import sys
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from formulation.design import LinkLengths
 from formulation.grashof import require_crank_rocker
 from formulation.paper_values import PAPER_LENGTHS_MM
 
-from ..design_options import add_load_arguments
-from ..validate import UsageError, check_count, check_load, finite_float, naming, prepare_out_dir
-from . import (DEFAULT_TRANSMISSION_DEG, MAX_ALLOWED_SWING_DEG, MAX_CHAIN_CENTRE_MM, MAX_CLEARANCE_POINTS,
-               MAX_HANDLE_ARM_MM, MAX_SETTINGS, MIN_CHAIN_CENTRE_MM, MIN_CLEARANCE_POINTS, MIN_HANDLE_ARM_MM,
-               BuildConfig, BuildRefused, build)
+from ..command import Command, Option, cli
+from ..validate import FieldError, UsageError, finite_float, naming
+from . import MAX_SETTINGS, BuildConfig, build
 
 SOURCES = ("an `optimize --json` result, a cohort_device.json (`patients --settings-deg ... --out DIR`) or an "
            "`accommodation --json` result")
-
-
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    source = parser.add_mutually_exclusive_group()
-    source.add_argument("--design", nargs=4, type=finite_float, metavar=("R1", "R2", "R3", "R4"),
-                        help="ground, crank, coupler, rocker, mm, a crank-rocker (default: the paper's "
-                        f"{' '.join(f'{v:g}' for v in PAPER_LENGTHS_MM)})")
-    source.add_argument("--from-json", metavar="FILE", help=f"{SOURCES}; a multi-setting device gets one crank hole "
-                        "per setting")
-    parser.add_argument("--settings-count", type=int, default=None, metavar="K",
-                        help="with an `accommodation --optimize-settings` result: build its optimiser's best "
-                        f"K-setting device (1..{MAX_SETTINGS}) instead of the result's device")
-    parser.add_argument("--out", required=True, metavar="DIR", help="the pack's directory: drawings/*.dxf, "
-                        "drawings.pdf, bom.csv, summary.json (and with the cad extra assembly.step, stl/*.stl); an "
-                        "earlier pack there is replaced, any other non-empty directory refused")
-    parser.add_argument("--tube", nargs=3, type=finite_float, metavar=("W", "H", "T"), default=None,
-                        help="tube width (across the plane), height (in-plane depth) and wall, mm (default: the "
-                        "lightest catalogue tube that passes the stress check)")
-    add_load_arguments(parser)
-    parser.add_argument("--allowed-deg", type=finite_float, default=1.0, metavar="DEG",
-                        help=f"swing tolerance the hole spacing must hold, +-DEG, in (0, {MAX_ALLOWED_SWING_DEG:g}] "
-                        "(default: %(default)s)")
-    lo, hi = DEFAULT_TRANSMISSION_DEG
-    parser.add_argument("--transmission-deg", nargs=2, type=finite_float, default=[lo, hi], metavar=("MIN", "MAX"),
-                        help=f"transmission-angle limits the device must keep, deg, MIN in [0, 90], MAX in [90, 180] "
-                        f"(default: {lo:g} {hi:g}, the optimiser's)")
-    parser.add_argument("--allow-poor-transmission", action="store_true",
-                        help="build a device whose transmission angle leaves the limits, printing its angles")
-    parser.add_argument("--crank-deg", type=finite_float, default=0.0, metavar="DEG",
-                        help="crank angle of the assembly model and sheet, deg, in [-360, 360] (default: %(default)s)")
-    parser.add_argument("--chain-centre-mm", type=finite_float, default=300.0, metavar="MM",
-                        help=f"the handle's shaft from O2, mm, in [{MIN_CHAIN_CENTRE_MM:g}, {MAX_CHAIN_CENTRE_MM:g}] "
-                        "(default: %(default)s)")
-    parser.add_argument("--handle-deg", type=finite_float, default=90.0, metavar="DEG",
-                        help="direction of the handle's shaft from O2, deg from O2->O4, in [-360, 360] "
-                        "(default: %(default)s, straight up)")
-    parser.add_argument("--handle-arm-mm", type=finite_float, default=100.0, metavar="MM",
-                        help=f"the handle's arm, shaft to grip, mm, in [{MIN_HANDLE_ARM_MM:g}, {MAX_HANDLE_ARM_MM:g}] "
-                        "(default: %(default)s)")
-    parser.add_argument("--layers", nargs=4, type=int, default=None, metavar=("G", "C", "K", "R"),
-                        help="plane of ground (the frame, 0), crank, coupler, rocker (1..7); joined links in "
-                        "different planes (default: chosen so that everything clears)")
-    parser.add_argument("--points", type=int, default=1080, metavar="N",
-                        help=f"crank angles of the clearance check, {MIN_CLEARANCE_POINTS}..{MAX_CLEARANCE_POINTS}, "
-                        "plus the dead centres (default: %(default)s: the handle turns 3 times as fast)")
-    parser.add_argument("--no-cad", action="store_true", help="the 2D pack only, even with build123d installed")
-    parser.add_argument("--json", action="store_true", help="print summary.json")
 
 
 def _read_json(path: str) -> dict:
@@ -107,7 +62,8 @@ def _cohort(path, d) -> dict:
     out = dict(ground_mm=common[0], crank_mm=tuple(cranks), coupler_mm=common[1], rocker_mm=common[2],
                setting_labels=labels, source=f"cohort device {Path(path).name}")
     if isinstance(load, dict) and {"force_n", "arm_m"} <= load.keys():
-        out["load"] = (load["force_n"], 1000.0 * load["arm_m"], load.get("direction_deg", -90.0))
+        out.update(load_n=load["force_n"], load_arm_mm=1000.0 * load["arm_m"],
+                   load_direction_deg=load.get("direction_deg", -90.0))
     return out
 
 
@@ -168,50 +124,69 @@ def lengths_from_json(path: str, settings_count: int | None = None) -> dict:
     raise UsageError(f"--from-json = {path!r}: not {SOURCES} (no lengths_mm, common_mm and settings, or device)")
 
 
-def _given(args, option: str) -> bool:
-    return any(a == option or a.startswith(option + "=") for a in getattr(args, "_argv", []))
+def _design(lengths_mm, current) -> dict:
+    """``--design R1 R2 R3 R4``: one setting of those lengths."""
+    r1, r2, r3, r4 = lengths_mm
+    return dict(ground_mm=r1, crank_mm=(r2,), coupler_mm=r3, rocker_mm=r4, source="design")
 
 
-def prepare(args):
-    """Every check and the whole build (module docstring); returns (config, build)."""
-    check_count("--points", args.points, MIN_CLEARANCE_POINTS, MAX_CLEARANCE_POINTS)
-    if args.settings_count is not None:
-        check_count("--settings-count", args.settings_count, 1, MAX_SETTINGS)
-        if args.from_json is None:
-            raise UsageError(f"--settings-count = {args.settings_count}: only with --from-json and an "
-                             "`accommodation --optimize-settings` result")
-    check_load(args.load, args.load_arm)
-    if args.from_json is not None:
-        fields = lengths_from_json(args.from_json, args.settings_count)
-    else:
-        r = args.design or list(PAPER_LENGTHS_MM)
-        fields = dict(ground_mm=r[0], crank_mm=(r[1],), coupler_mm=r[2], rocker_mm=r[3],
-                      source="design" if args.design else "the paper's design")
-    force, arm, direction = fields.pop("load", (args.load, args.load_arm, args.load_direction))
-    force = args.load if _given(args, "--load") else force
-    arm = args.load_arm if _given(args, "--load-arm") else arm
-    direction = args.load_direction if _given(args, "--load-direction") else direction
-    option = "--from-json" if args.from_json is not None else "--design"
-    try:
-        config = BuildConfig(**fields, load_n=force, load_arm_mm=arm, load_direction_deg=direction,
-                             tube_mm=tuple(args.tube) if args.tube else None, allowed_swing_deg=args.allowed_deg,
-                             crank_deg=args.crank_deg, chain_centre_mm=args.chain_centre_mm,
-                             layers=tuple(args.layers) if args.layers is not None else None,
-                             clearance_points=args.points, transmission_deg=tuple(args.transmission_deg),
-                             allow_poor_transmission=args.allow_poor_transmission, handle_deg=args.handle_deg,
-                             handle_arm_mm=args.handle_arm_mm)
-    except BuildRefused:
-        raise
-    except ValueError as exc:
-        names = {"tube_mm": "--tube", "allowed_swing_deg": "--allowed-deg", "crank_deg": "--crank-deg",
-                 "chain_centre_mm": "--chain-centre-mm", "layers": "--layers", "clearance_points": "--points",
-                 "transmission_deg": "--transmission-deg", "handle_deg": "--handle-deg",
-                 "handle_arm_mm": "--handle-arm-mm"}
-        field = str(exc).split(" ", 1)[0].split(".")[-1]
-        raise UsageError(f"{names.get(field, option)}: {exc}") from None
-    for k in range(len(config.crank_mm)):  # name the option that gave a linkage that cannot turn
+def _from_json(path, current) -> dict:
+    """``--from-json FILE``: the device of the file (its load too, a cohort device's; a load
+    option given wins, being parsed after), of ``--settings-count``'s settings when given."""
+    return {**lengths_from_json(path, current["settings_count"]), "from_json": path}
+
+
+@dataclass(frozen=True)
+class BuildRequest(BuildConfig):
+    """What ``ankle-design build`` builds: a :class:`BuildConfig` (:attr:`build_config`) whose
+    device is the paper's, ``--design``'s or that of a result file (``from_json``; with
+    ``settings_count`` K an accommodation optimiser's best K-setting device), and whether
+    the 3D files are written (``cad``). Validated on construction."""
+
+    # the device's options first: --settings-count before --from-json, which reads it
+    ground_mm: float = field(default=BuildConfig.ground_mm, metadata=cli(
+        Option("--design", "ground, crank, coupler, rocker, mm, a crank-rocker (default: the paper's "
+               f"{' '.join(f'{v:g}' for v in PAPER_LENGTHS_MM)})", metavar=("R1", "R2", "R3", "R4"), nargs=4,
+               type=finite_float, parse=_design, group="source"),
+        Option("--settings-count", "with an `accommodation --optimize-settings` result: build its optimiser's best "
+               f"K-setting device (1..{MAX_SETTINGS}) instead of the result's device", metavar="K", type=int,
+               parse=lambda k, current: {"settings_count": k}),
+        Option("--from-json", f"{SOURCES}; a multi-setting device gets one crank hole per setting", metavar="FILE",
+               parse=_from_json, group="source")))
+    source: str = "the paper's design"
+    settings_count: int | None = None
+    from_json: str | None = None
+    cad: bool = field(default=True, metadata=cli(Option(
+        "--no-cad", "the 2D pack only, even with build123d installed", const=False)))
+
+    def __post_init__(self):
+        super().__post_init__()
+        k = self.settings_count
+        if k is not None:
+            if isinstance(k, bool) or not isinstance(k, int) or not 1 <= k <= MAX_SETTINGS:
+                raise ValueError(f"settings_count = {k!r}: expected a whole number in 1..{MAX_SETTINGS}")
+            if self.from_json is None:
+                raise FieldError(f"settings_count = {k!r}: only with from_json, an `accommodation "
+                                 "--optimize-settings` result", "settings_count",
+                                 f"{{option}} = {k}: only with --from-json and an `accommodation --optimize-settings` "
+                                 "result")
+        if not isinstance(self.cad, bool):
+            raise ValueError(f"cad = {self.cad!r}: expected true or false")
+
+    @property
+    def build_config(self) -> BuildConfig:
+        """The build's own config: what the pack depends on."""
+        return BuildConfig(**{f.name: getattr(self, f.name) for f in dataclasses.fields(BuildConfig)})
+
+
+def check(request: BuildRequest, args):
+    """The whole build (every refusal of the device, the option that gave a linkage that
+    cannot turn named), then whether ``--out`` may take the pack; the checked build."""
+    config = request.build_config
+    option = "--from-json" if request.from_json is not None else "--design"
+    for k in range(len(config.crank_mm)):
         lengths = config.lengths_mm(k)
-        given = args.from_json if args.from_json is not None else " ".join(f"{v:g}" for v in lengths)
+        given = request.from_json if request.from_json is not None else " ".join(f"{v:g}" for v in lengths)
         with naming(f"{option} = {given}" + (f" (crank setting {config.label(k)})" if len(config.crank_mm) > 1 else "")):
             require_crank_rocker(LinkLengths.from_mm(*lengths))
     from .outputs import replaceable  # ezdxf and matplotlib: only when building
@@ -220,15 +195,15 @@ def prepare(args):
     why = replaceable(args.out)
     if why:
         raise UsageError(f"--out = {args.out!r}: {why}; expected a new or empty directory or an earlier pack")
-    prepare_out_dir(args.out)  # last: a path under a file, or one that cannot be created
-    return config, checked
+    return checked
 
 
 def execute(args, prepared) -> int:
     from .outputs import CAD_HINT, pack_files, summary, write_pack
 
-    config, checked = prepared
-    files, cad = pack_files(checked, cad=not args.no_cad)
+    request, checked = prepared
+    config = request.build_config
+    files, cad = pack_files(checked, cad=request.cad)
     out = write_pack(files, args.out)
     lo, hi = config.transmission_deg
     angles = "; ".join(f"{label}: {a[0]:.1f}..{a[1]:.1f} deg" for label, a in zip(checked.labels,
@@ -265,5 +240,16 @@ def execute(args, prepared) -> int:
         print(f"3D           {', '.join(f for f in cad['files'] if not f.startswith('stl/'))} ({cad['solids']} solids) "
               f"and {sum(f.startswith('stl/') for f in cad['files'])} STL")
     else:
-        print(f"3D skipped   {cad['reason']}" + ("" if "install" in cad["reason"] or args.no_cad else f" ({CAD_HINT})"))
+        print(f"3D skipped   {cad['reason']}" + ("" if "install" in cad["reason"] or not request.cad else f" ({CAD_HINT})"))
     return 0
+
+
+COMMAND = Command(
+    BuildRequest, execute=execute, check=check, out=None, out_required=True, progress=False,
+    json_help="print summary.json",
+    out_help="the pack's directory: drawings/*.dxf, drawings.pdf, bom.csv, summary.json (and with the cad extra "
+    "assembly.step, stl/*.stl); an earlier pack there is replaced, any other non-empty directory refused",
+    order=("--design", "--from-json", "--settings-count", "--out", "--tube", "--load", "--load-arm",
+           "--load-direction", "--allowed-deg", "--transmission-deg", "--allow-poor-transmission", "--crank-deg",
+           "--chain-centre-mm", "--handle-deg", "--handle-arm-mm", "--layers", "--points", "--no-cad", "--json"))
+prepare = COMMAND.prepare  # (BuildRequest, the checked build): every check, then the directory

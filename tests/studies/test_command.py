@@ -26,9 +26,9 @@ WHOLE = (-1, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 63, 64, 65, 100, 101, 199, 20
 REAL = (-1e308, -361.0, -360.0, -1.0, -0.95, -0.9, -0.5, 0.0, 0.005, 0.01, 0.5, 0.9, 0.95, 1.0, 1.5, 4.0, 5.0,
         5.5, 10.0, 20.0, 20.5, 89.0, 90.0, 91.0, 100.0, 100.5, 179.0, 180.0, 360.0, 361.0, 1999.0, 2000.0, 2001.0,
         10_000.0, 10_001.0, 1e308)
-#: the options each command needs on every line (accommodation's --out is required; it is never written: the
-#: test checks the config, not the run)
-REQUIRED = {"accommodation": ["--out", "never-written"]}
+#: the options each command needs on every line (accommodation's and build's --out is required; it is never
+#: written: the test checks the config, not the run)
+REQUIRED = {"accommodation": ["--out", "never-written"], "build": ["--out", "never-written"]}
 
 
 def _number_options(command):
@@ -56,7 +56,7 @@ def _cases():
 
 
 def test_the_study_commands_are_generated():
-    assert {"compare", "robustness", "tolerance", "tradeoff", "classical", "accommodation"} <= set(GENERATED)
+    assert {"compare", "robustness", "tolerance", "tradeoff", "classical", "accommodation", "build"} <= set(GENERATED)
 
 
 def test_the_moved_commands_whole_and_real_number_options_are_all_tried():
@@ -64,7 +64,9 @@ def test_the_moved_commands_whole_and_real_number_options_are_all_tried():
     assert {"accommodation--people", "accommodation--uncertainty-draws", "accommodation--optimize-settings",
             "accommodation--use-fraction", "accommodation--min-hole-spacing-mm", "accommodation--end-margin-deg",
             "accommodation--pd-correlation", "accommodation--strength-fraction",
-            "accommodation--candidate-step-deg"} <= tried
+            "accommodation--candidate-step-deg", "build--points", "build--load",
+            "build--load-arm", "build--load-direction", "build--allowed-deg", "build--crank-deg",
+            "build--chain-centre-mm", "build--handle-deg", "build--handle-arm-mm"} <= tried
 
 
 @pytest.mark.parametrize("name, command, owner, field, option, values", list(_cases()))
@@ -157,3 +159,37 @@ def test_python_m_a_study_package_is_its_subcommand(package, name, monkeypatch, 
     assert stop.value.code == 2
     err = capsys.readouterr().err
     assert err.startswith(f"ankle-design {name}: error: --points = 1: expected a whole number in "), err
+
+
+@dataclass(frozen=True)
+class _Pair:
+    low: float = field(default=1.0, metadata=cli_options(Option(
+        "--both", "low and high from one text, LO:HI", parse=lambda text, current: dict(
+            zip(("low", "high"), map(float, text.split(":")))))))
+    high: float = field(default=2.0, metadata=cli_options(Option("--high", "high alone", type=finite_float)))
+
+
+def test_a_parse_may_set_several_fields_and_a_later_option_wins():
+    command = Command(_Pair, progress=False)
+    parser = argparse.ArgumentParser(prog="t")
+    command.add_arguments(parser)
+    assert command.config_from_args(parser.parse_args(["--both", "3:4"])) == _Pair(low=3.0, high=4.0)
+    assert command.config_from_args(parser.parse_args(["--both", "3:4", "--high", "5"])) == _Pair(low=3.0, high=5.0)
+
+
+def test_a_command_s_own_check_runs_before_the_output_directory_is_made(tmp_path):
+    def refuse_high(config, args):
+        if config.high > 10:
+            raise UsageError(f"--high = {config.high:g}: too high for this study")
+        return "checked"
+
+    command = Command(_Pair, progress=False, check=refuse_high)
+    parser = argparse.ArgumentParser(prog="t")
+    command.add_arguments(parser)
+    out = tmp_path / "out"
+    assert command.prepare(parser.parse_args(["--out", str(out)])) == (_Pair(), "checked")
+    assert out.is_dir()
+    out.rmdir()
+    with pytest.raises(UsageError, match="too high"):
+        command.prepare(parser.parse_args(["--high", "11", "--out", str(out)]))
+    assert not out.exists()
