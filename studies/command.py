@@ -48,9 +48,9 @@ class Option:
     ``{default:g}``), the field's default. ``parse(value, current)`` makes the field's value
     from the option's (``current``: the config's values so far, a dict), or a dict of the fields
     it sets (an option that reads a file); it raises ValueError ("expected ...") for a value it
-    cannot read. ``fields`` names the fields an option of several values sets, one value each; ``const`` makes a flag that sets the field to it.
-    Options of the same ``group`` are mutually exclusive (one argparse group, added where
-    its first option is)."""
+    cannot read. ``fields`` names the fields an option of several values sets, one value
+    each; ``const`` makes a flag that sets the field to it. Options of the same ``group`` are
+    mutually exclusive (one argparse group, added where its first option is)."""
 
     flag: str
     help: str

@@ -240,7 +240,8 @@ def execute(args, prepared) -> int:
         print(f"3D           {', '.join(f for f in cad['files'] if not f.startswith('stl/'))} ({cad['solids']} solids) "
               f"and {sum(f.startswith('stl/') for f in cad['files'])} STL")
     else:
-        print(f"3D skipped   {cad['reason']}" + ("" if "install" in cad["reason"] or not request.cad else f" ({CAD_HINT})"))
+        hint = "" if "install" in cad["reason"] or not request.cad else f" ({CAD_HINT})"
+        print(f"3D skipped   {cad['reason']}{hint}")
     return 0
 
 
