@@ -9,6 +9,8 @@ the command gets:
   how its text becomes the field's value (``Option.parse``: ``--seeds K`` -> the seeds
   ``range(K)``; ``Option.fields``: ``--bounds-mm LO HI`` -> ``lower_mm``, ``upper_mm``);
   options of one ``Option.group`` exclude each other (``--paretic`` or ``--strength-fraction``);
+  an option of an ``Option.section`` is listed under that title in ``--help`` (patients' "one
+  patient", "redesign", ...; ``Command.sections`` places the generated options);
   a field marked :func:`nested` holds a config whose own fields carry options (accommodation's
   ``uncertainty``: ``--uncertainty-draws`` sets its ``draws``), checked by that config;
 * ``--config FILE`` (when ``Command.config_help`` is given): the config from the TOML file
@@ -50,7 +52,9 @@ class Option:
     it sets (an option that reads a file); it raises ValueError ("expected ...") for a value it
     cannot read. ``fields`` names the fields an option of several values sets, one value
     each; ``const`` makes a flag that sets the field to it. Options of the same ``group`` are
-    mutually exclusive (one argparse group, added where its first option is)."""
+    mutually exclusive (one argparse group, added where its first option is). ``section``: the
+    title of the argument group the option is listed under in ``--help`` (None: the
+    command's own options)."""
 
     flag: str
     help: str
@@ -62,6 +66,7 @@ class Option:
     fields: tuple[str, ...] = ()
     const: Any = _VALUE
     group: str | None = None
+    section: str | None = None
 
     @property
     def key(self) -> str:
@@ -199,7 +204,10 @@ class Command:
     package; the built-in ones have theirs in studies/cli.py's table). ``check(config, args)``:
     the study's own checks past its config's, after them and before the output directory is
     made; ``prepare`` then returns ``(config, what check returned)`` (build: the checked build,
-    every refusal of the device before ``--out`` is touched), the directory at ``args.out``."""
+    every refusal of the device before ``--out`` is touched), the directory at ``args.out``.
+    ``sections``: {key of a generated option (``--out``, ``--jobs``, ``--no-progress``,
+    ``--json``, ``--config``): the title of the argument group it is listed under}, as
+    :attr:`Option.section` is for a field's option."""
 
     config: type
     execute: Callable | None = None
@@ -213,6 +221,7 @@ class Command:
     order: tuple[str, ...] = ()
     out_required: bool = False
     check: Callable | None = None
+    sections: dict = dataclasses.field(default_factory=dict)
 
     def _options(self) -> list:
         """(option, field, path) of every config field's options (:func:`field_options`)."""
@@ -226,29 +235,44 @@ class Command:
         from . import engine
 
         adders = {}
+        sections = {}
+
+        def section(title):
+            if title is None:
+                return parser
+            if title not in sections:
+                sections[title] = parser.add_argument_group(title)
+            return sections[title]
+
+        def place(key):
+            return section(self.sections.get(key))
+
         if self.config_help:
-            adders["--config"] = lambda: parser.add_argument("--config", metavar="FILE", default=None,
-                                                             help=self.config_help)
+            adders["--config"] = lambda: place("--config").add_argument("--config", metavar="FILE", default=None,
+                                                                        help=self.config_help)
         groups = {}
 
         def target(option):
+            where = section(getattr(option, "section", None))
             if getattr(option, "group", None) is None:
-                return parser
-            if option.group not in groups:
-                groups[option.group] = parser.add_mutually_exclusive_group()
-            return groups[option.group]
+                return where
+            key = (getattr(option, "section", None), option.group)
+            if key not in groups:
+                groups[key] = where.add_mutually_exclusive_group()
+            return groups[key]
 
         for option, f, _ in self._options():
             adders[option.key] = lambda o=option, d=_default(f): o.add(target(o), d)
-        adders["--out"] = lambda: parser.add_argument("--out", metavar="DIR", default=self.out,
-                                                      required=self.out_required, help=self.out_help)
+        adders["--out"] = lambda: place("--out").add_argument("--out", metavar="DIR", default=self.out,
+                                                              required=self.out_required, help=self.out_help)
         if self.on_engine:
-            adders[EXECUTOR] = lambda: engine.add_executor_arguments(parser)
+            adders[EXECUTOR] = lambda: engine.add_executor_arguments(place(EXECUTOR))
         if self.progress:
-            adders["--no-progress"] = lambda: parser.add_argument("--no-progress", action="store_true",
-                                                                  help="no progress bar on stderr")
+            adders["--no-progress"] = lambda: place("--no-progress").add_argument(
+                "--no-progress", action="store_true", help="no progress bar on stderr")
         if self.json_help:
-            adders["--json"] = lambda: parser.add_argument("--json", action="store_true", help=self.json_help)
+            adders["--json"] = lambda: place("--json").add_argument("--json", action="store_true",
+                                                                    help=self.json_help)
         for key in [*self.order, *(k for k in adders if k not in self.order)]:
             adders[key]()
 

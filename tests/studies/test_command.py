@@ -193,3 +193,36 @@ def test_a_command_s_own_check_runs_before_the_output_directory_is_made(tmp_path
     with pytest.raises(UsageError, match="too high"):
         command.prepare(parser.parse_args(["--high", "11", "--out", str(out)]))
     assert not out.exists()
+
+
+@dataclass(frozen=True)
+class _Titled:
+    people: int = field(default=3, metadata=cli_options(Option("--people", "people", type=int, section="who")))
+    early: bool = field(default=False, metadata=cli_options(Option(
+        "--early", "early", const=True, group="stage", section="when")))
+    late: bool = field(default=False, metadata=cli_options(Option(
+        "--late", "late", const=True, group="stage", section="when")))
+    jobs: int | None = None
+    scheduler: str | None = None
+
+
+def test_options_are_listed_under_their_section_s_title_and_a_group_excludes_within_it():
+    """A field's Option.section and Command.sections (for the generated --out, --jobs,
+    --no-progress) put each option under its titled argument group, in the order given; a
+    mutually exclusive group sits inside its section."""
+    command = Command(_Titled, sections={"--out": "who", "--jobs": "when", "--no-progress": "when"},
+                      order=("--people", "--out", "--early", "--late", "--jobs", "--no-progress"))
+    parser = argparse.ArgumentParser(prog="t", exit_on_error=False)
+    command.add_arguments(parser)
+    titles = {g.title: [a.option_strings[0] for a in g._group_actions] for g in parser._action_groups}
+    assert titles["who"] == ["--people", "--out"]
+    assert titles["when"] == ["--early", "--late", "--jobs", "--scheduler", "--scheduler-timeout", "--no-progress"]
+    assert [a.option_strings[0] for a in parser._actions if a.option_strings] == [
+        "-h", "--people", "--out", "--early", "--late", "--jobs", "--scheduler", "--scheduler-timeout",
+        "--no-progress"]
+    help_text = parser.format_help()
+    assert help_text.index("who:") < help_text.index("  --people") < help_text.index("when:") < help_text.index(
+        "  --early")
+    assert command.config_from_args(parser.parse_args(["--late", "--people", "4"])) == _Titled(people=4, late=True)
+    with pytest.raises(argparse.ArgumentError, match="not allowed with argument"):
+        parser.parse_args(["--early", "--late"])
