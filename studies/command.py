@@ -197,6 +197,22 @@ def naming_options(error: ValueError, owner: str, given: list) -> str:
     return min(found, key=lambda f: f[0])[1] if found else message
 
 
+def as_typed(error: ValueError, config: type, values: dict) -> str:
+    """``error``, raised by ``config(**values)``, as the command line reports it when the same
+    values are given as the fields' options (:func:`naming_options`): what a caller that
+    builds the config from a mapping (the web app) shows as the command line's words."""
+    given = []
+    for option, f, path in field_options(config):
+        if path or not isinstance(option, Option) or option.fields or f.name not in values:
+            continue
+        value = values[f.name]
+        if option.type is finite_float and not isinstance(value, bool):
+            value = (tuple(float(v) for v in value) if isinstance(value, (list, tuple))
+                     else float(value) if isinstance(value, int) else value)
+        given.append((option, (f.name,), shown(value), {f.name: value}))
+    return naming_options(error, config.__name__, given)
+
+
 @dataclass(frozen=True)
 class Command:
     """A study's subcommand (module docstring). ``study``: the engine module run by the

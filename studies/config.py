@@ -151,6 +151,8 @@ def from_table(cls, table: dict, prefix: str = "", base=None):
     except (ValueError, TypeError) as exc:  # the dataclass's own validation (DesignError, ...)
         name = _field_of_message(cls, str(exc))
         key = _join(prefix, name) if name else (prefix or cls.__name__)
+        if key == name and str(exc).startswith((f"{name} ", f"{name}:")):
+            raise ConfigError(str(exc)) from exc  # the message names the top-level key already
         raise ConfigError(f"{key}: {exc}") from exc
 
 

@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import math
 
-from studies.patients import one_patient_options
-from studies.patients.arguments import MAX_SETTINGS
+from studies.patients import one_patient_request
+from studies.patients.request import MAX_SETTINGS
 
 from . import bounded_json
 from .bounded_json import json_safe
@@ -132,7 +132,7 @@ def cohort_device_values(body: dict) -> tuple[dict, dict]:
     ground, coupler, rocker = common_mm
     for crank in cranks:
         try:
-            one_patient_options({**request.values, "design": [ground, crank, coupler, rocker]})
+            one_patient_request({**request.values, "design": [ground, crank, coupler, rocker]})
         except ValueError as exc:
             refusal = refused_by_cli(exc, COHORT_DEVICE)
             first = refusal.errors[0]

@@ -12,9 +12,9 @@ words (:mod:`.fields`), and what the verdict rests on beyond what was entered.
   :data:`PLAUSIBLE_BMI` are refused, the BMI and the reason shown, unless the request
   confirms them (``confirm_body_size``); a confirmed one is checked and the answer says so
   (``body_size``). Sources of the bounds: docs/WEB.md.
-* Then the options go through :func:`studies.patients.one_patient_options`, the checks of
-  ``ankle-design patients``; a refusal only it makes is shown under the field's label, its
-  command-line line kept as ``detail``.
+* Then the fields make the request of ``ankle-design patients``
+  (:func:`studies.patients.one_patient_request`), checked by it; a refusal only it makes is
+  shown under the field's label, its own words kept as ``detail``.
 """
 from __future__ import annotations
 
@@ -22,7 +22,7 @@ import re
 from dataclasses import dataclass, field
 
 from formulation.population_data import AGE_BANDS, population_table, rom_mean_deg
-from studies.patients import ONE_PATIENT_KEYS, one_patient_options
+from studies.patients import ONE_PATIENT_KEYS, one_patient_request
 
 from .fields import FieldError, LABELS, check_field, label, shown
 
@@ -156,7 +156,7 @@ def read_patient(body: dict, extra_keys=()) -> PatientRequest:
         values.update(plantar_deg=norm["plantar_deg"], dorsi_deg=norm["dorsi_deg"])
         basis["ankle_limits"] = norm
     try:
-        one_patient_options(values)
+        one_patient_request(values)
     except ValueError as exc:
         refusal = refused_by_cli(exc)
         refusal.errors[0].value = body.get(refusal.errors[0].field)

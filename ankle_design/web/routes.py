@@ -29,7 +29,7 @@ import logging
 from flask import Blueprint, Response, current_app, jsonify, redirect, render_template, request
 
 from formulation.patient import MOUNTINGS, SEXES
-from studies.patients import ONE_PATIENT_KEYS, one_patient_options
+from studies.patients import ONE_PATIENT_KEYS, one_patient_request
 
 from . import exports
 from .auth import TOKEN_COOKIE, error_response, same_secret, token_digest
@@ -83,9 +83,10 @@ def refused(exc: InputError):
 def form_defaults() -> dict:
     """The defaults of the options that are not measurements of the patient, as
     ``ankle-design patients`` has them (the form shows them); no measurement is pre-filled."""
-    args, _ = one_patient_options({"height_m": 1.7, "mass_kg": 70.0, "sex": "male"})
+    request = one_patient_request({"height_m": 1.7, "mass_kg": 70.0, "sex": "male"})
     measured = ("height_m", "mass_kg", "sex", "plantar_deg", "dorsi_deg", "strength_fraction", "arm_torque_nm")
-    return {k: getattr(args, k) for k in ONE_PATIENT_KEYS if k not in measured}
+    return {k: list(v) if isinstance(v, tuple) else v
+            for k, v in ((k, getattr(request, k)) for k in ONE_PATIENT_KEYS if k not in measured)}
 
 
 def _download(body, mimetype: str, filename: str) -> Response:

@@ -2,15 +2,16 @@
 
 Each task takes a JSON-ready payload and the worker's own cache (the redesign's solvers) and
 returns JSON-ready data (the PDF: bytes). The patient tasks go through
-:func:`studies.patients.one_patient_options` and :func:`studies.patients.one_patient`, the
-functions ``ankle-design patients`` runs, so ``patient`` returns the very object that
+:func:`studies.patients.one_patient_request` (the :class:`studies.patients.PatientsRequest`
+``ankle-design patients`` builds from its options) and :func:`studies.patients.one_patient`,
+the function it runs, so ``patient`` returns the very object that
 ``ankle-design patients --json`` prints for the same options; a bad value raises the
 ValueError whose message the command line prints.
 """
 from __future__ import annotations
 
 from formulation.patient import design_for
-from studies.patients import one_patient, one_patient_options
+from studies.patients import one_patient, one_patient_request
 from studies import engine
 from studies.patients.cohort import CohortStudyConfig, Counts, block_rows
 from studies.patients.device import setting_to_use
@@ -22,15 +23,14 @@ from .cycle import cycle_view
 
 def patient(values: dict, cache: dict) -> dict:
     """The object of ``ankle-design patients --json`` for the options ``values``."""
-    args, prepared = one_patient_options(values)
-    return public_json(one_patient(args, prepared))
+    return public_json(one_patient(one_patient_request(values)))
 
 
 def cycle(values: dict, cache: dict) -> dict:
     """:func:`.cycle.cycle_view` of the device of ``values`` under that patient's load."""
-    args, prepared = one_patient_options({**values, "redesign": False})
-    person = prepared.patients[0][1]
-    return cycle_view(person, design_for(person, prepared.design, prepared.model), args.mounting)
+    request = one_patient_request({**values, "redesign": False})
+    person = request.patient
+    return cycle_view(person, design_for(person, request.device, request.model), request.mounting)
 
 
 def cohort_device(payload: dict, cache: dict) -> dict:

@@ -45,182 +45,98 @@ a cohort, of the percentiles or of the sweep) or the cohort device did not end v
 a block of patients raised (its traceback in its record); 2 bad input.
 
 The package: this module is the subcommand (prepare the input, execute a mode, print);
-``arguments`` its options and TOML file, ``cohort_file`` the patients from options, CSV rows
+``request`` its options and TOML file (:class:`PatientsRequest`), ``cohort_file`` the patients from options, CSV rows
 and percentiles, ``rows`` one patient's check, redesign and output row, ``cohort`` the cohort
 study on the engine, ``device`` the cohort device, ``sweep`` the population sweep, ``section``
 reproduce's patients section.
 """
 from __future__ import annotations
 
-import dataclasses
-import functools
 import json
 import sys
 from pathlib import Path
 
 import numpy as np
 
-from formulation.design import Design, LinkLengths
-from formulation.grashof import require_crank_rocker
-from formulation.patient import HEIGHT_RANGE_M, MASS_RANGE_KG, LoadModel
-from formulation.problem import MAX_POINTS, ProblemConfig
-
 from .. import engine
+from ..command import EXECUTOR, Command, as_typed
+from ..config import ConfigError
+from ..validate import UsageError
 from . import cohort as patient_cohort
-from .arguments import (MAX_BLOCK_SIZE, MAX_GRID, MAX_SETTINGS, ONE_PATIENT_KEYS, add_arguments, apply_config,
-                        checked_values)
 from .cohort import CohortStudyConfig
-from .cohort_file import OPTIONS, make_patient, patient_from_args, percentile_cohort, read_cohort
+from .cohort_file import percentile_cohort, read_cohort
 from .device import design_cohort_device, write_cohort_device
+from .request import MANY, MAX_SETTINGS, ONE_PATIENT_KEYS, PatientsRequest
 from .rows import COHORT_CAPTION, public_json, device_text
 from .section import reproduce_section
 from .sweep import write_sweep
-from ..validate import UsageError, check_count, check_range, check_time_ratio, naming, prepare_out_dir
 
-#: the subcommand's entry points (studies.cli), the section reproduce runs, the cohort readers, one patient
-#: from a mapping of options (the web app)
-__all__ = ["add_arguments", "prepare", "execute", "main", "reproduce_section", "read_cohort", "percentile_cohort",
-           "one_patient", "one_patient_options", "ONE_PATIENT_KEYS"]
+#: the subcommand (studies.cli), the section reproduce runs, the cohort readers, one patient's
+#: request and row (the web app)
+__all__ = ["COMMAND", "execute", "reproduce_section", "read_cohort", "percentile_cohort", "PatientsRequest",
+           "one_patient", "one_patient_request", "cohort_config", "checked_patients", "ONE_PATIENT_KEYS",
+           "MAX_SETTINGS"]
 
 
 # --- prepare / execute -------------------------------------------------------------------------
 
-@dataclasses.dataclass(frozen=True)
-class Prepared:
-    mode: str  # "one", "cohort", "percentiles", "sweep"
-    design: Design
-    model: LoadModel
-    patients: tuple = ()  # (id, Patient)
-    out_dir: Path | None = None
-    settings_deg: tuple = ()  # the cohort device's swing settings (none: no cohort device)
-
-
-def _design(args) -> Design:
-    with naming("--design"):
-        lengths = require_crank_rocker(LinkLengths.from_mm(*args.design))
-    return Design(lengths=lengths)
-
-
-def _check_sweep_axis(option: str, pair, lo: float, hi: float, unit: str) -> tuple[float, float]:
-    for v in pair:
-        check_range(option, v, lo, hi, unit)
-    if not pair[0] < pair[1]:
-        raise UsageError(f"{option} = {pair[0]:g} {pair[1]:g} {unit}: expected LO < HI, both in [{lo:g}, {hi:g}] {unit}")
-    return tuple(pair)
-
-
-def prepare(args) -> Prepared:
-    """Every check of the input; the output directory last."""
-    apply_config(args)
-    check_count("--points", args.points, 8, MAX_POINTS, "crank angles of the NLP grid")
-    check_count("--grid", args.grid, 2, MAX_GRID, "sweep points per axis")
-    if args.block_size is not None:
-        check_count("--block-size", args.block_size, 1, MAX_BLOCK_SIZE, "patients per record")
-    if args.jobs is not None:
-        check_count("--jobs", args.jobs, 1, 256, "local processes")
-    engine.check_scheduler(args)
-    with naming("--bounds-mm"):
-        ProblemConfig(objective="torque", points=args.points, lower_mm=args.bounds_mm[0], upper_mm=args.bounds_mm[1])
-    check_range("--safety-fraction", args.safety_fraction, 0.0, 1.0, "", lo_open=True,
-                why="target swing = (P + D) * S")
-    if args.time_ratio_bounds is not None:
-        check_time_ratio("--time-ratio-bounds", args.time_ratio_bounds)
-        if not args.redesign:
-            raise UsageError("--time-ratio-bounds: only with --redesign (it bounds the designed device's time ratio)")
-    with naming("--strap-preload-n"):
-        model = LoadModel(case=args.load_case, masses=args.masses, strap_preload_n=args.strap_preload_n)
-    design = _design(args)
-    settings = _settings(args)
-    many = args.cohort is not None or args.percentiles or args.sweep
-    if not many:
-        if args.out is not None:
-            raise UsageError(f"--out = {args.out!r}: only with --cohort, --percentiles or --sweep")
-        patient = patient_from_args(args)
-        return Prepared("one", design, model, (("patient", patient),))
-    given = [o for o, v in (("--height-m", args.height_m), ("--mass-kg", args.mass_kg), ("--sex", args.sex))
-             if v is not None]
-    if given:
-        raise UsageError(f"{', '.join(given)}: one-patient options, not with --cohort, --percentiles or --sweep")
-    if args.out is None:
+def checked_patients(request: PatientsRequest, out) -> tuple:
+    """The ``(id, Patient)`` pairs of the request's mode (none for a sweep: its grid is made
+    as it runs), after the checks past the request's own: the one patient complete, ``--out``
+    given exactly for the modes that write files, the cohort file read (every row checked)."""
+    if request.mode == "one":
+        if out is not None:
+            raise UsageError(f"--out = {out!r}: only with --cohort, --percentiles or --sweep")
+        missing = [o for o, v in (("--height-m", request.height_m), ("--mass-kg", request.mass_kg),
+                                  ("--sex", request.sex)) if v is None]
+        if missing:
+            raise UsageError(f"{', '.join(missing)}: missing; one patient needs --height-m H --mass-kg M "
+                             "--sex female|male (or use --cohort, --percentiles or --sweep)")
+        return (("patient", request.patient),)
+    if out is None:
         raise UsageError("--out: missing; --cohort, --percentiles and --sweep write files into --out DIR")
-    if args.sweep:
-        _check_sweep_axis("--heights-m", args.heights_m, *HEIGHT_RANGE_M, "m")
-        _check_sweep_axis("--masses-kg", args.masses_kg, *MASS_RANGE_KG, "kg")
-        base = {"plantarflexion_deg": args.plantar_deg, "dorsiflexion_deg": args.dorsi_deg,
-                "strength_fraction": args.strength_fraction, "arm_torque_nm": args.arm_torque_nm}
-        make_patient({"height_m": 1.7, "mass_kg": 70.0, "sex": "male", **base}, lambda f: OPTIONS.get(f, "patient"))
-        patients, mode = (), "sweep"
-        if settings:
-            raise UsageError("--settings-deg: not with --sweep (the cohort device needs --cohort or --percentiles)")
-    elif args.cohort is not None:
-        patients, mode = tuple(read_cohort(args.cohort)), "cohort"
-    else:
-        patients, mode = tuple(percentile_cohort()), "percentiles"
-    out = prepare_out_dir(args.out)
-    return Prepared(mode, design, model, patients, out, settings)
+    if request.mode == "cohort":
+        return tuple(read_cohort(request.cohort))
+    return tuple(percentile_cohort()) if request.mode == "percentiles" else ()
 
 
-def _settings(args) -> tuple:
-    if args.settings_deg is None:
-        return ()
-    if not 1 <= len(args.settings_deg) <= MAX_SETTINGS:
-        raise UsageError(f"--settings-deg: {len(args.settings_deg)} values; expected 1..{MAX_SETTINGS} swings, deg")
-    for v in args.settings_deg:
-        if not 0.0 < v < 180.0:
-            raise UsageError(f"--settings-deg = {v!r} deg: expected a finite swing in (0, 180) deg")
-    if len(set(args.settings_deg)) != len(args.settings_deg):
-        raise UsageError(f"--settings-deg = {' '.join(f'{v:g}' for v in args.settings_deg)}: a setting repeats; "
-                         "expected distinct swings")
-    if args.cohort is None and not args.percentiles:
-        raise UsageError("--settings-deg: only with --cohort or --percentiles (one device for the patients of a "
-                         "cohort)")
-    return tuple(args.settings_deg)
+def cohort_config(request: PatientsRequest, patients: tuple) -> CohortStudyConfig:
+    """The cohort study of ``patients`` under the request's device, load and redesign."""
+    return CohortStudyConfig(patients=patients, design_mm=request.design, model=request.model,
+                             mounting=request.mounting, redesign=request.redesign,
+                             safety_fraction=request.safety_fraction, points=request.points,
+                             bounds_mm=request.bounds_mm, solver=request.solver,
+                             block_size=request.cohort_block_size, jobs=request.jobs, scheduler=request.scheduler,
+                             time_ratio_bounds=request.time_ratio_bounds)
 
 
-def cohort_config(args, prepared: Prepared) -> CohortStudyConfig:
-    """The cohort study of the checked options (one patient: a cohort of one)."""
-    return CohortStudyConfig(patients=prepared.patients, design_mm=tuple(float(v) for v in args.design),
-                             model=prepared.model, mounting=args.mounting, redesign=bool(args.redesign),
-                             safety_fraction=args.safety_fraction, points=args.points,
-                             bounds_mm=tuple(args.bounds_mm), solver=args.solver,
-                             block_size=args.block_size or (patient_cohort.BLOCK_SIZE if args.redesign
-                                                            else patient_cohort.CHECK_BLOCK_SIZE),
-                             jobs=args.jobs, scheduler=args.scheduler,
-                             time_ratio_bounds=args.time_ratio_bounds and tuple(args.time_ratio_bounds))
-
-
-def one_patient(args, prepared: Prepared) -> dict:
-    """One patient's row (the check and, with ``--redesign``, the redesign) without its id:
-    ``public_json`` of it is the object ``--json`` prints. It is the cohort's own block,
+def one_patient(request: PatientsRequest) -> dict:
+    """The request's patient's row (the check and, with ``redesign``, the redesign) without its
+    id: ``public_json`` of it is the object ``--json`` prints. It is the cohort's own block,
     solved in this process on the engine, nothing written (the same row as a cohort's
     patient); the redesign's solver is kept for the process's next call."""
-    config = cohort_config(args, prepared)
+    config = cohort_config(request, (("patient", request.patient),))
     block, result = engine.solve_here(patient_cohort.__name__, config)[0]
     rows = patient_cohort.block_rows(block, result, config)
     return {k: v for k, v in rows[0].items() if k != "id"}
 
 
-@functools.cache
-def _parser():
-    from ..cli import build_parser
-
-    return build_parser("patients")
-
-
-def one_patient_options(values: dict) -> tuple:
-    """``(args, Prepared)`` of one patient from ``values``, a mapping of option names with
-    underscores (:data:`ONE_PATIENT_KEYS`: the keys a ``--config`` file uses), every other
-    option at its default, checked as the command line checks them: a ValueError
-    (UsageError, ConfigError, DesignError) carries the message ``ankle-design patients``
-    prints for the same input. What the web app's requests give (ankle_design.web)."""
-    args = _parser().parse_args(["patients"])
-    args._argv = []
-    for key, value in checked_values(args, values, ONE_PATIENT_KEYS).items():
-        setattr(args, key, value)
-    prepared = prepare(args)
-    if prepared.mode != "one":
+def one_patient_request(values: dict) -> PatientsRequest:
+    """The request of one patient from ``values``, a mapping of :data:`ONE_PATIENT_KEYS` (the
+    fields a ``--config`` file sets for one patient), every other field at its default. A
+    refusal is a ValueError carrying the line ``ankle-design patients`` prints for the same
+    input given as options (another key: a ConfigError naming it and the valid ones). What
+    the web app's requests give (ankle_design.web)."""
+    unknown = [k for k in values if k not in ONE_PATIENT_KEYS]
+    if unknown:
+        raise ConfigError(f"{unknown[0]}: unknown key; valid keys: {', '.join(ONE_PATIENT_KEYS)}")
+    try:
+        request = PatientsRequest(**values)
+    except ValueError as exc:
+        raise UsageError(as_typed(exc, PatientsRequest, values)) from None
+    if request.patient is None:
         raise UsageError("one patient: expected height_m, mass_kg and sex")
-    return args, prepared
+    return request
 
 
 def _print_one(s: dict) -> None:
@@ -256,9 +172,12 @@ def _print_one(s: dict) -> None:
 
 
 
-def execute(args, prepared: Prepared) -> int:
-    if prepared.mode == "sweep":
-        res = write_sweep(prepared.out_dir, prepared.design, prepared.model, args)
+def execute(args, prepared) -> int:
+    """Run the checked request's mode (``prepared``: the request and its patients) and print."""
+    request, patients = prepared
+    out_dir = None if args.out is None else Path(args.out)
+    if request.mode == "sweep":
+        res = write_sweep(out_dir, request, progress=not args.no_progress)
         summary = {sex: {k: [float(np.nanmin(v)), float(np.nanmax(v))] if np.any(np.isfinite(v)) else None
                          for k, v in g.items() if k != "verdict"}
                    | {"all_pass": bool(np.all(g["verdict"] == 0))}
@@ -272,30 +191,31 @@ def execute(args, prepared: Prepared) -> int:
                 print(f"{sex:7s} torque margin {s['torque_margin'][0]:.1f}..{s['torque_margin'][1]:.1f}, min factor "
                       f"of safety {s['min_factor_of_safety'][0]:.1f}..{s['min_factor_of_safety'][1]:.1f}, "
                       f"{'all pass' if s['all_pass'] else 'some fail'}")
-            print(f"wrote {len(res['paths'])} files in {prepared.out_dir}")
+            print(f"wrote {len(res['paths'])} files in {out_dir}")
         failed = sum(s.get("redesign_failed", 0) for s in summary.values())
         if failed:
             print(f"ankle-design patients: error: {failed} redesign{'s' if failed > 1 else ''} of the sweep did not "
-                  f"end verified (empty cells of {prepared.out_dir / 'sweep.csv'})", file=sys.stderr)
+                  f"end verified (empty cells of {out_dir / 'sweep.csv'})", file=sys.stderr)
         return 1 if failed else 0
-    if prepared.mode == "one":
-        s = one_patient(args, prepared)
+    if request.mode == "one":
+        s = one_patient(request)
         failed_redesign = "redesign" in s and not s["redesign"]["success"]
         if args.json:
             print(json.dumps(public_json(s)))
         else:
             _print_one(s)
         return 1 if failed_redesign else 0
-    name = "patients" if prepared.mode == "cohort" else "percentiles"
-    caption = COHORT_CAPTION.format(device=device_text(prepared.design), fos=prepared.design.safety_factor)
-    if prepared.mode == "percentiles":
+    name = "patients" if request.mode == "cohort" else "percentiles"
+    design = request.device
+    caption = COHORT_CAPTION.format(device=device_text(design), fos=design.safety_factor)
+    if request.mode == "percentiles":
         caption += (" Patients: NHANES 2021-2023 adults, the same percentile of height and mass (a convention, "
                     "not a joint percentile).")
-    cohort = patient_cohort.run(cohort_config(args, prepared), prepared.out_dir, progress=not args.no_progress)
+    cohort = patient_cohort.run(cohort_config(request, patients), out_dir, progress=not args.no_progress)
     if cohort.reused_patients:
         print(f"ankle-design patients: reused the finished records of {cohort.reused_patients} of "
-              f"{cohort.patients} patients in {prepared.out_dir / engine.RECORDS_DIR}", file=sys.stderr)
-    paths, counts = patient_cohort.write_outputs(cohort, name, caption, bool(args.redesign))
+              f"{cohort.patients} patients in {out_dir / engine.RECORDS_DIR}", file=sys.stderr)
+    paths, counts = patient_cohort.write_outputs(cohort, name, caption, request.redesign)
     failed_redesign = counts["failed_redesign"] > 0
     if args.json:
         patient_cohort.print_json_rows(cohort.rows())
@@ -309,14 +229,14 @@ def execute(args, prepared: Prepared) -> int:
                   f"{r['verdict']['overall']}")
         print(f"wrote {', '.join(str(p) for p in paths)}")
     if cohort.errors:
-        return engine.report_errors("patients", cohort.errors, prepared.out_dir)
+        return engine.report_errors("patients", cohort.errors, out_dir)
     failed_device = False
-    if prepared.settings_deg:
-        device = design_cohort_device(prepared.patients, prepared.settings_deg, prepared.model, prepared.design,
-                                      args.points, args.bounds_mm, args.cohort_objective, args.mounting,
-                                      out_dir=prepared.out_dir / "cohort_device", jobs=args.jobs,
-                                      scheduler=args.scheduler, progress=not args.no_progress)
-        dpaths = write_cohort_device(prepared.out_dir, device)
+    if request.settings_deg:
+        device = design_cohort_device(patients, request.settings_deg, request.model, design, request.points,
+                                      request.bounds_mm, request.cohort_objective, request.mounting,
+                                      out_dir=out_dir / "cohort_device", jobs=request.jobs,
+                                      scheduler=request.scheduler, progress=not args.no_progress)
+        dpaths = write_cohort_device(out_dir, device)
         failed_device = not device["success"]
         if not args.json:
             c = device["common_mm"]
@@ -328,7 +248,7 @@ def execute(args, prepared: Prepared) -> int:
                 else:
                     what = f"swing {st['rocker_range_deg']:.4f} deg, hand {st['max_hand_torque_nm']:.3f} N m"
                 print(f"  setting {st['target_range_deg']:g} deg: crank {st['crank_mm']:.2f} mm, {what}, suits "
-                      f"{len(st['suits'])}/{len(prepared.patients)}")
+                      f"{len(st['suits'])}/{len(patients)}")
             print(f"wrote {', '.join(str(p) for p in dpaths)}")
         if failed_device:
             print(f"ankle-design patients: error: the cohort device did not end verified (see {dpaths[2]})",
@@ -336,3 +256,19 @@ def execute(args, prepared: Prepared) -> int:
     if failed_redesign:
         print(f"ankle-design patients: error: a redesign did not end verified (see {paths[0]})", file=sys.stderr)
     return 1 if failed_redesign or failed_device else 0
+
+
+COMMAND = Command(
+    PatientsRequest, execute=execute, check=lambda request, args: checked_patients(request, args.out),
+    out_help="output directory (with --cohort, --percentiles, --sweep)",
+    json_help="print JSON (one object for one patient)",
+    config_help=("TOML file whose keys are these options' names with underscores (height_m = 1.55, "
+                 'sex = "female", settings_deg = [40, 60, 80], cohort = "c.csv", ...); options given here override '
+                 "it (default: none)"),
+    order=("--height-m", "--mass-kg", "--sex", "--plantar-deg", "--dorsi-deg", "--strength-fraction",
+           "--arm-torque-nm", "--design", "--load-case", "--masses", "--strap-preload-n", "--mounting", "--redesign",
+           "--solver", "--safety-fraction", "--bounds-mm", "--time-ratio-bounds", "--points", "--cohort",
+           "--percentiles", "--sweep", "--heights-m", "--masses-kg", "--grid", "--out", "--block-size", EXECUTOR,
+           "--no-progress", "--settings-deg", "--cohort-objective", "--json", "--config"),
+    sections={"--out": MANY, EXECUTOR: MANY, "--no-progress": MANY})
+prepare = COMMAND.prepare  # (PatientsRequest, its patients): every check, then the output directory

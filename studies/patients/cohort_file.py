@@ -1,6 +1,6 @@
-"""Patients from where a user gives them: the one-patient options, the rows of a cohort CSV
-file (``--cohort``, every cell checked, errors naming the row and the column), and the NHANES
-percentile patients (``--percentiles``)."""
+"""Patients from where a user gives them: the rows of a cohort CSV file (``--cohort``, every
+cell checked, errors naming the row and the column), and the NHANES percentile patients
+(``--percentiles``)."""
 from __future__ import annotations
 
 import csv
@@ -18,10 +18,9 @@ from ..validate import UsageError
 # records and the outputs are streamed
 MAX_COHORT_ROWS = 1_000_000
 
-# Patient field -> command-line option / cohort CSV column
-OPTIONS = {"height_m": "--height-m", "mass_kg": "--mass-kg", "sex": "--sex",
-           "plantarflexion_deg": "--plantar-deg", "dorsiflexion_deg": "--dorsi-deg",
-           "strength_fraction": "--strength-fraction", "arm_torque_nm": "--arm-torque-nm"}
+# the Patient fields a refusal may name; cohort CSV column -> Patient field
+PATIENT_FIELDS = ("height_m", "mass_kg", "sex", "plantarflexion_deg", "dorsiflexion_deg", "strength_fraction",
+                  "arm_torque_nm")
 COLUMNS = {"id": None, "sex": "sex", "height_m": "height_m", "mass_kg": "mass_kg",
            "plantar_deg": "plantarflexion_deg", "dorsi_deg": "dorsiflexion_deg",
            "strength_fraction": "strength_fraction"}
@@ -30,7 +29,7 @@ FIELD_COLUMNS = {f: c for c, f in COLUMNS.items() if f}
 
 
 def _field_in(message: str) -> str | None:
-    for f in sorted(OPTIONS, key=len, reverse=True):
+    for f in sorted(PATIENT_FIELDS, key=len, reverse=True):
         if message.startswith(f"Patient.{f}"):
             return f
     if message.startswith("Patient.plantarflexion_deg + dorsiflexion_deg"):
@@ -44,18 +43,6 @@ def make_patient(values: dict, where) -> Patient:
         return Patient(**values)
     except PatientError as exc:
         raise UsageError(f"{where(_field_in(str(exc)))}: {exc}") from None
-
-
-def patient_from_args(args) -> Patient:
-    missing = [o for o, v in (("--height-m", args.height_m), ("--mass-kg", args.mass_kg), ("--sex", args.sex))
-               if v is None]
-    if missing:
-        raise UsageError(f"{', '.join(missing)}: missing; one patient needs --height-m H --mass-kg M "
-                         "--sex female|male (or use --cohort, --percentiles or --sweep)")
-    values = {"height_m": args.height_m, "mass_kg": args.mass_kg, "sex": args.sex,
-              "plantarflexion_deg": args.plantar_deg, "dorsiflexion_deg": args.dorsi_deg,
-              "strength_fraction": args.strength_fraction, "arm_torque_nm": args.arm_torque_nm}
-    return make_patient(values, lambda f: OPTIONS.get(f, "patient"))
 
 
 def _cell_number(text: str, where: str, column: str, valid: str) -> float:

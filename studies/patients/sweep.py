@@ -117,15 +117,17 @@ REDESIGN_TITLES = {"redesign_hand_torque_nm": "each patient's own device: peak h
                    "redesign_rocker_mm": "each patient's own device: rocker r4 (mm)"}
 
 
-def write_sweep(out: Path, design: Design, model: LoadModel, args, dpi: int = 150) -> dict:
-    heights = np.linspace(*args.heights_m, args.grid)
-    masses = np.linspace(*args.masses_kg, args.grid)
-    base = {"plantarflexion_deg": args.plantar_deg, "dorsiflexion_deg": args.dorsi_deg,
-            "strength_fraction": args.strength_fraction, "arm_torque_nm": args.arm_torque_nm}
-    grids = sweep(design, model, heights, masses, base, args.mounting, out, redesign=bool(args.redesign),
-                  solver=args.solver, nlp_points=args.points, bounds_mm=args.bounds_mm,
-                  safety_fraction=args.safety_fraction, design_mm=args.design, jobs=args.jobs,
-                  scheduler=args.scheduler, progress=not args.no_progress, time_ratio_bounds=args.time_ratio_bounds)
+def write_sweep(out: Path, request, progress: bool = False, dpi: int = 150) -> dict:
+    """The sweep of a :class:`studies.patients.request.PatientsRequest` (its heights x masses
+    on its ``grid``, its device, load and redesign) run and written into ``out``."""
+    design = request.device
+    heights = np.linspace(*request.heights_m, request.grid)
+    masses = np.linspace(*request.masses_kg, request.grid)
+    grids = sweep(design, request.model, heights, masses, request.base, request.mounting, out,
+                  redesign=request.redesign, solver=request.solver, nlp_points=request.points,
+                  bounds_mm=request.bounds_mm, safety_fraction=request.safety_fraction, design_mm=request.design,
+                  jobs=request.jobs, scheduler=request.scheduler, progress=progress,
+                  time_ratio_bounds=request.time_ratio_bounds)
     rows = []
     for sex, g in grids.items():
         for i, m in enumerate(masses):
@@ -138,7 +140,7 @@ def write_sweep(out: Path, design: Design, model: LoadModel, args, dpi: int = 15
                         row[q] = None if np.isnan(g[q][i, j]) else float(g[q][i, j])
                 rows.append(row)
     paths = [write_rows_csv(out / "sweep.csv", rows, rows[0].keys())]
-    titles = {**SWEEP_TITLES, **(REDESIGN_TITLES if args.redesign else {})}
+    titles = {**SWEEP_TITLES, **(REDESIGN_TITLES if request.redesign else {})}
     for q, title in titles.items():
         prefix = "" if q in REDESIGN_TITLES else f"{device_text(design)}: "
         paths += plot_heat_maps(heights, masses, grids, q, out / f"sweep_{q}", title=prefix + title, dpi=dpi)

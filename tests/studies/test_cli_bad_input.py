@@ -318,7 +318,7 @@ CASES = {
         (["--out", "/proc/x"], ["--out = '/proc/x'", "cannot create"], "out uncreatable"),
     ],
     "patients": [  # more (cohort CSV rows, every Patient field) in tests/studies/test_patients.py
-        (["--config", "patients_bad_type.toml"], ["height_m = 'tall'", "finite number"], "config type"),
+        (["--config", "patients_bad_type.toml"], ["height_m = 'tall'", "expected a number"], "config type"),
         (["--config", "unknown_key.toml"], ["pionts: unknown key", "height_m"], "config unknown key"),
         (["--config", "patients_two_modes.toml", "--sweep"], ["--percentiles and --sweep", "one of them"],
          "inconsistent"),

@@ -66,7 +66,10 @@ def test_the_moved_commands_whole_and_real_number_options_are_all_tried():
             "accommodation--pd-correlation", "accommodation--strength-fraction",
             "accommodation--candidate-step-deg", "build--points", "build--load",
             "build--load-arm", "build--load-direction", "build--allowed-deg", "build--crank-deg",
-            "build--chain-centre-mm", "build--handle-deg", "build--handle-arm-mm"} <= tried
+            "build--chain-centre-mm", "build--handle-deg", "build--handle-arm-mm", "patients--height-m",
+            "patients--mass-kg", "patients--plantar-deg", "patients--dorsi-deg", "patients--strength-fraction",
+            "patients--arm-torque-nm", "patients--strap-preload-n", "patients--safety-fraction", "patients--points",
+            "patients--grid", "patients--block-size"} <= tried
 
 
 @pytest.mark.parametrize("name, command, owner, field, option, values", list(_cases()))

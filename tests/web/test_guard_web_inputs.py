@@ -4,7 +4,7 @@ bounds taken by the page exactly where ``ankle-design patients`` takes them."""
 import pytest
 
 from ankle_design.web.fields import FieldError, check_field
-from studies.patients import one_patient_options
+from studies.patients import one_patient_request
 
 WOMAN = {"height_m": 1.55, "mass_kg": 50, "sex": "female", "plantar_deg": 20, "dorsi_deg": 15,
          "strength_fraction": 0.5}
@@ -33,7 +33,7 @@ def test_the_serve_command_says_the_valid_range_of_a_count_and_what_it_counts(ar
 def test_a_redesigns_length_bounds_are_taken_where_the_command_line_takes_them(bounds, taken):
     """The command line's rule: the lowest length bound in (0, 2000] mm (ProblemConfig)."""
     try:
-        one_patient_options({**WOMAN, "redesign": True, "bounds_mm": bounds})
+        one_patient_request({**WOMAN, "redesign": True, "bounds_mm": bounds})
         cli_takes = True
     except ValueError as exc:
         cli_takes = False
