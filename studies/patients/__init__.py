@@ -44,11 +44,12 @@ Exit codes: 0 done; 1 the run finished but a redesign (of the one patient, of an
 a cohort, of the percentiles or of the sweep) or the cohort device did not end verified, or
 a block of patients raised (its traceback in its record); 2 bad input.
 
-The package: this module is the subcommand (prepare the input, execute a mode, print);
-``request`` its options and TOML file (:class:`PatientsRequest`), ``cohort_file`` the patients from options, CSV rows
-and percentiles, ``rows`` one patient's check, redesign and output row, ``cohort`` the cohort
-study on the engine, ``device`` the cohort device, ``sweep`` the population sweep, ``section``
-reproduce's patients section.
+The package: this module is the subcommand (generated from :class:`PatientsRequest`, the
+mode's patients checked, a mode executed and printed); ``request`` the request, whose fields
+are the options and the ``--config`` file's keys, each value checked there once;
+``cohort_file`` the patients of CSV rows and percentiles, ``rows`` one patient's check,
+redesign and output row, ``cohort`` the cohort study on the engine, ``device`` the cohort
+device, ``sweep`` the population sweep, ``section`` reproduce's patients section.
 """
 from __future__ import annotations
 
