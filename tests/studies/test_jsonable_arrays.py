@@ -19,13 +19,9 @@ def element_by_element(value):
         return element_by_element(value.tolist())
     if isinstance(value, (list, tuple)):
         return [element_by_element(v) for v in value]
-    if isinstance(value, (bool, np.bool_)):
-        return bool(value)
-    if isinstance(value, (int, np.integer)):
-        return int(value)
-    if isinstance(value, (float, np.floating)):
-        return float(value) if math.isfinite(value) else None
-    return value
+    if isinstance(value, np.generic):  # a numpy scalar: its Python value
+        value = value.item()
+    return None if isinstance(value, float) and not math.isfinite(value) else value
 
 
 def typed(value):
