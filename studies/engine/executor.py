@@ -15,7 +15,7 @@ class ExecutorError(ValueError):
 @dataclass(frozen=True)
 class Executor:
     """Where cases run: ``jobs`` local processes (1: this process) or a Dask scheduler.
-    ``nice``: the local processes' niceness above this process's (0..19), for a caller that
+    ``nice``: the local processes' niceness above this process's (0..19; POSIX, elsewhere none), for a caller that
     keeps working while they run (``reproduce``): it then keeps its own core, and the
     processes take the rest (the records do not depend on it)."""
 
@@ -110,6 +110,7 @@ def open_pool(executor: Executor, n_cases: int):
         client = connect(executor.scheduler, executor.connect_timeout_s)
         return client, client.get_executor(pure=False), max(1, sum(client.nthreads().values()))
     workers = min(executor.jobs, n_cases)
+    lower = executor.nice and hasattr(os, "nice")  # POSIX; elsewhere the workers keep this priority
     return None, concurrent.futures.ProcessPoolExecutor(
         max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
-        initializer=os.nice if executor.nice else None, initargs=(executor.nice,) if executor.nice else ()), workers
+        initializer=os.nice if lower else None, initargs=(executor.nice,) if lower else ()), workers
