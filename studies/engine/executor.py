@@ -15,9 +15,9 @@ class ExecutorError(ValueError):
 @dataclass(frozen=True)
 class Executor:
     """Where cases run: ``jobs`` local processes (1: this process) or a Dask scheduler.
-    ``nice``: the local processes' niceness above this process's (0..19; POSIX, elsewhere none), for a caller that
-    keeps working while they run (``reproduce``): it then keeps its own core, and the
-    processes take the rest (the records do not depend on it)."""
+    ``nice``: the local processes' niceness above this process's (0..19; POSIX only), for a
+    caller that keeps working while they run (``reproduce``): it then keeps its own core, and
+    the processes take the rest (the records do not depend on it)."""
 
     jobs: int = 1
     scheduler: str | None = None
