@@ -18,7 +18,8 @@ the command gets:
 * the engine's executor options (``--jobs``, ``--scheduler``) when the config has ``jobs`` and
   ``scheduler`` fields, ``--out``, ``--no-progress`` and ``--json`` as the study asks;
 * its run: ``Command.execute``, or for a study on the engine without one: every case run
-  (resuming), the study's ``write_outputs(records, config, out_dir)``, one headline line.
+  (resuming), the study's ``aggregate(records, config)`` then its
+  ``write_outputs(summary, config, out_dir)``, one headline line.
 
 Every value is checked once, by the config itself (its ``__post_init__``, which names the
 field, for the Python API); a refused value is reported naming the option the user typed
@@ -350,6 +351,7 @@ class Command:
         config, out = prepared
         t0 = time.perf_counter()
         outcome = engine.run(self.study, config, out, config.executor, progress=not args.no_progress)
-        importlib.import_module(self.study).write_outputs(outcome.records, config, out)
+        study = importlib.import_module(self.study)
+        study.write_outputs(study.aggregate(outcome.records, config), config, out)
         print(outcome.headline(args.command, config.executor, time.perf_counter() - t0, out))
         return engine.report_errors(args.command, list(outcome.failed), out)

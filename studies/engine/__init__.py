@@ -12,8 +12,8 @@ its own:
   dict that lives as long as the process (one per worker), where a study keeps what is
   expensive to make, a built CasADi ``nlpsol``, keyed by its structure: it is made once per
   worker process and reused for all the cases that process runs, and never pickled;
-* ``aggregate(records, config)`` and ``write_outputs(records, config, out_dir)``, pure
-  over the records.
+* ``aggregate(records, config) -> summary``, pure over the records, and
+  ``write_outputs(summary, config, out_dir)``, the files of that summary.
 
 The engine owns the rest. :func:`run` writes one JSON record per case,
 ``<out>/records/<case name>.json``, atomically (:mod:`solvers.atomic`), as each case

@@ -72,8 +72,8 @@ def aggregate(records, config):
     return {"total": sum(r["result"]["square"] for r in records if r["status"] == "ok")}
 
 
-def write_outputs(records, config, out_dir):
-    (Path(out_dir) / "squares.json").write_text(json.dumps(aggregate(records, config)))
+def write_outputs(summary, config, out_dir):
+    (Path(out_dir) / "squares.json").write_text(json.dumps(summary))
 
 
 COMMAND = Command(SquaresConfig, study=__name__, out="results/squares", help="the squares of 0..K-1 and their sum")
