@@ -131,10 +131,11 @@ def compare(config: CompareConfig, out_dir) -> StudyResult:
     ['de', 'ipopt']
     """
     from studies.compare import outputs, run_study
+    from studies.compare.summary import aggregate
 
     out = _out(out_dir)
     outcome = run_study(config, out)
-    summary = outputs.write_outputs(outcome.records, config, out)
+    summary = outputs.write_outputs(aggregate(outcome.records, config), config, out, records=outcome.records)
     return StudyResult("compare", summary, out, out / "cases.csv")
 
 

@@ -11,6 +11,7 @@ from .. import engine
 from ..command import Command
 from . import PAPER_SOLVERS, CompareConfig, run_study
 from .outputs import write_outputs
+from .summary import aggregate
 
 
 def execute(args, prepared) -> int:
@@ -18,7 +19,8 @@ def execute(args, prepared) -> int:
     config, out = prepared
     t0 = time.perf_counter()
     outcome = run_study(config, out, progress=not args.no_progress)
-    summary = write_outputs(outcome.records, config, out)
+    summary = aggregate(outcome.records, config)
+    write_outputs(summary, config, out, records=outcome.records)
     print(outcome.headline("compare", config.executor, time.perf_counter() - t0, out))
     print(f"  scale: {summary['scale']}")
     for f in summary["findings"]:

@@ -202,10 +202,11 @@ def tables(records: Sequence[dict], summary: dict, config: CompareConfig) -> lis
     return specs
 
 
-def write_outputs(records, config: CompareConfig, out_dir, dpi: int = 150) -> dict:
-    """CSV, summary.json, the LaTeX tables and the figures; returns the summary."""
+def write_outputs(summary: dict, config: CompareConfig, out_dir, *, records: Sequence[dict], dpi: int = 150) -> dict:
+    """CSV, summary.json, the LaTeX tables and the figures of ``summary`` (:func:`aggregate`
+    of ``records``, whose cases the CSV, the paper's table and the time figure show one by
+    one); returns the document written to summary.json."""
     out_dir = Path(out_dir)
-    summary = aggregate(records, config)
     write_text(out_dir / "cases.csv", csv_text(records, summary))
     specs = tables(records, summary, config)
     for name, rows, columns, caption, formats, notes in specs:
@@ -213,12 +214,11 @@ def write_outputs(records, config: CompareConfig, out_dir, dpi: int = 150) -> di
     files = ["cases.csv", *(f"{spec[0]}.tex" for spec in specs)]
     figures.plot_designs(design_panels(summary), out_dir / "designs", dpi=dpi)
     objective_time_figure(records, config, out_dir / "objective_vs_time", dpi)
-    summary = {"tool": "ankle-design compare", **summary, "config": dataclasses.asdict(config),
-               "versions": versions(),
-               "files": [*files, "designs.png", "designs.pdf", "objective_vs_time.png",
-                         "objective_vs_time.pdf", "summary.json"]}
-    write_text(out_dir / "summary.json", json.dumps(jsonable(summary), indent=2, allow_nan=False) + "\n")
-    return summary
+    doc = {"tool": "ankle-design compare", **summary, "config": dataclasses.asdict(config), "versions": versions(),
+           "files": [*files, "designs.png", "designs.pdf", "objective_vs_time.png", "objective_vs_time.pdf",
+                     "summary.json"]}
+    write_text(out_dir / "summary.json", json.dumps(jsonable(doc), indent=2, allow_nan=False) + "\n")
+    return doc
 
 
 def write_section(ctx, outcome, config: CompareConfig, data_dir: Path) -> None:

@@ -47,7 +47,7 @@ def test_config_is_validated():
 def tiny_study(tmp_path_factory):
     out = tmp_path_factory.mktemp("compare")
     first = compare.run_study(TINY, out)
-    summary = write_outputs(first.records, TINY, out, dpi=40)
+    summary = write_outputs(aggregate(first.records, TINY), TINY, out, records=first.records, dpi=40)
     return out, first, summary
 
 
