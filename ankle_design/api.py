@@ -181,7 +181,7 @@ def classical(config: ClassicalConfig, out_dir) -> StudyResult:
 
     out = _out(out_dir)
     outcome = run_study(config, out)
-    summary = outputs.write_outputs(outcome.records, config, out)
+    summary = outputs.write_outputs(outputs.aggregate(outcome.records, config), config, out)
     return StudyResult("classical", summary, out, out / "cases.csv")
 
 

@@ -10,7 +10,7 @@ import time
 from .. import engine
 from ..command import Command
 from . import ClassicalConfig, run_study
-from .outputs import write_outputs
+from .outputs import aggregate, write_outputs
 
 
 def execute(args, prepared) -> int:
@@ -18,7 +18,7 @@ def execute(args, prepared) -> int:
     config, out = prepared
     t0 = time.perf_counter()
     outcome = run_study(config, out, progress=not args.no_progress)
-    summary = write_outputs(outcome.records, config, out)
+    summary = write_outputs(aggregate(outcome.records, config), config, out)
     print(outcome.headline("classical", config.executor, time.perf_counter() - t0, out))
     for f in summary["findings"]:
         print(f"  - {f}")

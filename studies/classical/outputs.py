@@ -157,11 +157,10 @@ def write_chart(summary: dict, config: ClassicalConfig, stem, dpi: int = 150) ->
     return plot_design_chart(summary["cells"], config.time_ratios, stem, dpi=dpi)
 
 
-def write_outputs(records: Sequence[dict], config: ClassicalConfig, out_dir) -> dict:
+def write_outputs(summary: dict, config: ClassicalConfig, out_dir) -> dict:
     """``classical.tex``, ``cases.csv``, ``classical_chart.{png,pdf}`` and ``summary.json``
-    under ``out_dir``; returns the summary."""
+    of ``summary`` (:func:`aggregate`) under ``out_dir``; returns the summary."""
     out_dir = Path(out_dir)
-    summary = aggregate(records, config)
     rows, columns = table_rows(summary, config)
     latex.write_table(rows, columns, out_dir / "classical.tex", table_caption(config), "tab:classical",
                       {"swing": "g"}, notes=TABLE_NOTES)

@@ -96,7 +96,7 @@ def test_a_rerun_reuses_every_record(study):
 
 def test_outputs_hold_the_cells(study, tmp_path):
     config, _, outcome = study
-    summary = write_outputs(outcome.records, config, tmp_path)
+    summary = write_outputs(aggregate(outcome.records, config), config, tmp_path)
     tex = (tmp_path / "classical.tex").read_text()
     for cell in summary["cells"]:
         if cell["deviation_deg"] is not None:

@@ -104,7 +104,7 @@ def test_the_box_binds_in_the_study_s_outputs_too(tmp_path):
     assert ("cells with a length on the box (the box's value, not the classical optimum): "
             f"{SWING:g} deg / Q {Q:g} / {FAMILY}" in summary["findings"]), summary["findings"]
     # the same in the files a reader opens: the CSV's on_box column, the table's family header
-    write_outputs(run_study(config, tmp_path).records, config, tmp_path / "out")
+    write_outputs(summary, config, tmp_path / "out")
     rows = list(csv.DictReader((tmp_path / "out" / "cases.csv").open()))
     assert {r["slow_stroke"]: r["on_box"] for r in rows} == {FAMILY: "rocker", "against-crank": ""}
     header = next(line for line in (tmp_path / "out" / "classical.tex").read_text().splitlines() if "&" in line)
@@ -269,7 +269,7 @@ def test_each_kind_of_cell_is_recorded_and_written_as_what_it_is(tmp_path):
     assert nlp["kind"] == "nlp" and nlp["attained"] and len(nlp["lengths_mm"]) == 4
     assert empty == {"kind": "none", "deviation_deg": None, "attained": False, "success": False, "lengths_mm": None,
                      "status": "no_crank_rocker", "family_members": 0}
-    summary = write_outputs(outcome.records, config, tmp_path / "out")
+    summary = write_outputs(aggregate(outcome.records, config), config, tmp_path / "out")
     assert [c["status"] for c in summary["cells"]] == ["limit", nlp["status"], "no_crank_rocker"]
     assert summary["unverified"] == []
     assert summary["findings"][-1] == "1 cells without a verified crank-rocker: 110 deg / Q 1.5 / against-crank"
