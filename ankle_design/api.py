@@ -155,11 +155,13 @@ def robustness(config: RobustnessConfig, out_dir) -> StudyResult:
     """
     from studies import robustness as study
     from studies.robustness.outputs import write_outputs
+    from studies.robustness.summary import aggregate
 
     out = _out(out_dir)
     t0 = time.perf_counter()
     outcome = study.run_study(config, out)
-    summary = write_outputs(outcome.records, config, out, wall_time_s=time.perf_counter() - t0)
+    wall = time.perf_counter() - t0
+    summary = write_outputs(aggregate(outcome.records, config), config, out, records=outcome.records, wall_time_s=wall)
     return StudyResult("robustness", summary, out, out / "cases.csv")
 
 

@@ -12,6 +12,7 @@ from ..command import Command
 from ..engine.json_data import jsonable
 from . import PAPER_SOLVERS, RobustnessConfig, run_study
 from .outputs import write_outputs
+from .summary import aggregate
 
 JSON_ROW_KEYS = ("objective", "solver", "variant", "generator", "unit", "starts", "verified", "success_rate",
                  "success_ci95", "best_fun", "best_lengths_mm", "optima", "smallest_violation", "failure_status",
@@ -23,7 +24,8 @@ def execute(args, prepared) -> int:
     t0 = time.perf_counter()
     outcome = run_study(config, out, progress=not args.no_progress)
     wall = time.perf_counter() - t0
-    summary = write_outputs(outcome.records, config, out, wall_time_s=wall)
+    summary = aggregate(outcome.records, config)
+    write_outputs(summary, config, out, records=outcome.records, wall_time_s=wall)
     if args.json:
         print(json.dumps(jsonable({"rows": [{k: r[k] for k in JSON_ROW_KEYS} for r in summary["rows"]],
                                    "wall_time_s": wall}), allow_nan=False))

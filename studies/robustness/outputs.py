@@ -197,12 +197,14 @@ def plot_wall_times(records, config, stem, dpi=150):
 FIGURES = ("basins", "success_vs_target", "wall_times")
 
 
-def write_outputs(records, config: RobustnessConfig, out_dir, dpi: int = 150, wall_time_s: float | None = None) -> dict:
-    """cases.csv, the two LaTeX tables, the three figures and summary.json; returns the summary."""
+def write_outputs(summary: dict, config: RobustnessConfig, out_dir, *, records: Sequence[dict], dpi: int = 150,
+                  wall_time_s: float | None = None) -> dict:
+    """cases.csv, the two LaTeX tables, the three figures and summary.json of ``summary``
+    (:func:`aggregate` of ``records``, whose starts the CSV and the basins and wall-time
+    figures show one by one); returns the document written to summary.json."""
     from ..reporting import latex
 
     out_dir = Path(out_dir)
-    summary = aggregate(records, config)
     write_text(out_dir / "cases.csv", csv_text(records))
     latex.write_table(success_table_rows(summary), SUCCESS_COLUMNS, out_dir / "robustness.tex",
                       success_caption(config), "tab:robustness", SUCCESS_FORMATS)
@@ -213,12 +215,12 @@ def write_outputs(records, config: RobustnessConfig, out_dir, dpi: int = 150, wa
     plot_wall_times(records, config, out_dir / "wall_times", dpi)
     from ..engine.provenance import code_version, versions
 
-    summary = {"tool": "ankle-design robustness", **summary, "wall_time_s": wall_time_s,
-               "config": dataclasses.asdict(config), "versions": versions(), "code_version": code_version(STUDY),
-               "files": ["cases.csv", "robustness.tex", "robustness_optima.tex",
-                         *(f"{f}.{ext}" for f in FIGURES for ext in ("png", "pdf")), "summary.json"]}
-    write_text(out_dir / "summary.json", json.dumps(jsonable(summary), indent=2, allow_nan=False) + "\n")
-    return summary
+    doc = {"tool": "ankle-design robustness", **summary, "wall_time_s": wall_time_s,
+           "config": dataclasses.asdict(config), "versions": versions(), "code_version": code_version(STUDY),
+           "files": ["cases.csv", "robustness.tex", "robustness_optima.tex",
+                     *(f"{f}.{ext}" for f in FIGURES for ext in ("png", "pdf")), "summary.json"]}
+    write_text(out_dir / "summary.json", json.dumps(jsonable(doc), indent=2, allow_nan=False) + "\n")
+    return doc
 
 
 def reproduce_config(rconfig, de_maxiter: int, de_tol: float, de_popsize: int) -> RobustnessConfig:

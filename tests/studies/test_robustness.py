@@ -60,7 +60,8 @@ def test_outputs_for_all_and_none_verified(tmp_path):
     config = RobustnessConfig(objectives=("compact",), solvers=("ipopt", "de"))
     recs = [_record(f"a{i}", "ipopt", True, 772.9, [280, 100, 188.8, 204.6], 1e-9) for i in range(10)]
     recs += [_record(f"b{i}", "de", False, 700.0, [280, 90, 180, 200], 0.3, "maxiter") for i in range(10)]
-    summary = robustness_outputs.write_outputs(recs, config, tmp_path, dpi=40)
+    summary = robustness_outputs.write_outputs(robustness_summary.aggregate(recs, config), config, tmp_path,
+                                               records=recs, dpi=40)
     assert [r["success_ci95"] for r in summary["rows"]] == [[wilson_interval(10, 10)[0], 1.0],
                                                               [0.0, wilson_interval(0, 10)[1]]]
     assert all((tmp_path / f).is_file() for f in summary["files"])
