@@ -131,10 +131,11 @@ def compare(config: CompareConfig, out_dir) -> StudyResult:
     ['de', 'ipopt']
     """
     from studies.compare import outputs, run_study
+    from studies.compare.summary import aggregate
 
     out = _out(out_dir)
     outcome = run_study(config, out)
-    summary = outputs.write_outputs(outcome.records, config, out)
+    summary = outputs.write_outputs(aggregate(outcome.records, config), config, out, records=outcome.records)
     return StudyResult("compare", summary, out, out / "cases.csv")
 
 
@@ -154,11 +155,13 @@ def robustness(config: RobustnessConfig, out_dir) -> StudyResult:
     """
     from studies import robustness as study
     from studies.robustness.outputs import write_outputs
+    from studies.robustness.summary import aggregate
 
     out = _out(out_dir)
     t0 = time.perf_counter()
     outcome = study.run_study(config, out)
-    summary = write_outputs(outcome.records, config, out, wall_time_s=time.perf_counter() - t0)
+    wall = time.perf_counter() - t0
+    summary = write_outputs(aggregate(outcome.records, config), config, out, records=outcome.records, wall_time_s=wall)
     return StudyResult("robustness", summary, out, out / "cases.csv")
 
 
@@ -180,7 +183,7 @@ def classical(config: ClassicalConfig, out_dir) -> StudyResult:
 
     out = _out(out_dir)
     outcome = run_study(config, out)
-    summary = outputs.write_outputs(outcome.records, config, out)
+    summary = outputs.write_outputs(outputs.aggregate(outcome.records, config), config, out)
     return StudyResult("classical", summary, out, out / "cases.csv")
 
 
