@@ -12,6 +12,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from studies.engine import comparable
+from studies.engine.json_data import jsonable
+
 import ankle_design as ad
 import ankle_design.api
 
@@ -154,4 +157,8 @@ def test_compare_writes_what_the_cli_writes(tmp_path):
         np.testing.assert_allclose(df.loc[solver, ["r1_mm", "r2_mm", "r3_mm", "r4_mm"]].astype(float),
                                    cli_cases.loc[solver, ["r1_mm", "r2_mm", "r3_mm", "r4_mm"]].astype(float),
                                    rtol=1e-12)
-    assert s.summary["findings"] == json.loads((tmp_path / "cli" / "summary.json").read_text())["findings"]
+    cli_summary = json.loads((tmp_path / "cli" / "summary.json").read_text())
+    assert s.summary["findings"] == cli_summary["findings"]
+    # the summary's rows (one per objective and solver) as the command writes them, timings aside
+    rows = json.loads(json.dumps(jsonable(s.summary["rows"])))
+    assert rows and comparable(rows) == comparable(cli_summary["rows"])
