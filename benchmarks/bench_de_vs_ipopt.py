@@ -44,7 +44,7 @@ from solvers.exchange import ExchangeDesignSolver
 from solvers.multistart import best_of_starts, solve_from_starts
 from solvers.verify import verify
 from solvers.atomic import write_text
-from studies.engine.json_data import jsonable
+from solvers.json_data import jsonable
 
 HEADING = "## DE versus IPOPT"
 GOAL_RATIO = 20.0  # the goal: the NLP at least 20x faster than the DE baseline

@@ -92,7 +92,7 @@ def markdown(m: dict, machine: dict, command: str, load: str) -> list[str]:
             _machine_line(machine) + f" Load average before the run: {load}.", "",
             "| path | per call (ms) | ratio |", "|---|---:|---:|",
             f"| `asdict` of every field, rows popped after (before) | {1000 * m['old_s']:.3f} | 1 |",
-            f"| one pass, rows never copied (`solvers.result.json_data`) | {1000 * m['new_s']:.3f} | "
+            f"| one pass, rows never copied (`solvers.json_data.jsonable`) | {1000 * m['new_s']:.3f} | "
             f"{m['new_s'] / m['old_s']:.3f} |", "",
             f"The new path takes {m['new_s'] / m['old_s']:.2f} of the old one's time "
             f"({m['old_s'] / m['new_s']:.1f}x faster)."]

@@ -71,9 +71,10 @@ PER_MODULE_2 = 40
 #: the web app, the build pack, the accommodation study and the population data, whole.
 MODULES_2 = {
     # the engine's atomic writer is solvers/atomic.py since the second round's run (at
-    # b35176e it was studies/engine/atomic.py, the names of that run's sample)
-    "studies.engine": [f"studies.engine.{m}.*" for m in ("records", "provenance", "batch", "json_data", "worker")]
-    + ["solvers.atomic.*"],
+    # b35176e it was studies/engine/atomic.py, the names of that run's sample), its JSON
+    # conversion solvers/json_data.py (studies/engine/json_data.py at that run)
+    "studies.engine": [f"studies.engine.{m}.*" for m in ("records", "provenance", "batch", "worker")]
+    + ["solvers.atomic.*", "solvers.json_data.*"],
     "studies.patients": [f"studies.patients.{m}.*" for m in ("cohort", "device", "rows")],
     "studies.classical": ["studies.classical.xǁ*"]
     + [f"studies.classical.x_{f}__mutmut_*" for f in ("check_grid", "settings_key", "plan", "case_cost",
@@ -94,7 +95,7 @@ ROUNDS = {1: MODULES, 2: MODULES_2}
 #: test (the engine) is measured on the tests written for it instead of the whole selection.
 FILES_2 = {
     "studies.engine": ["studies/engine/records.py", "studies/engine/provenance.py", "studies/engine/batch.py",
-                       "studies/engine/json_data.py", "studies/engine/worker.py", "solvers/atomic.py"],
+                       "studies/engine/worker.py", "solvers/atomic.py", "solvers/json_data.py"],
     "studies.patients": ["studies/patients/cohort.py", "studies/patients/device.py", "studies/patients/rows.py"],
     "studies.classical": ["studies/classical/__init__.py", "studies/classical/outputs.py"],
     "formulation.time_ratio": ["formulation/time_ratio.py"],

@@ -5,7 +5,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from .result import SOLVER_ROWS, SolveResult
+from .json_data import SOLVER_ROWS
+from .result import SolveResult
 
 
 @dataclass(frozen=True)

@@ -10,18 +10,17 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass, field, fields, is_dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from formulation.problem import ROW_BOUNDS, row_names
 from formulation.time_ratio import stroke_times_mm
 
+from .json_data import SOLVER_ROWS, jsonable
+
 
 NO_OPTIMUM = "no_optimum"  # the status of a result whose problem has no optimum
-#: a field's metadata key: the field holds constraint rows on the solver's grid, most of a
-#: result's size, written out by ``to_dict`` only when asked (``with_constraints``)
-SOLVER_ROWS = "solver_rows"
 
 
 def active_names(constraints: dict, tolerance: float) -> tuple:
@@ -72,10 +71,10 @@ class SolveResult:
         return {}
 
     def to_dict(self, with_constraints: bool = False) -> dict:
-        """Every field as JSON data (:func:`json_data`; the constraint rows only
-        ``with_constraints``), then :meth:`derived`."""
-        d = json_data(self, with_constraints)
-        d.update(json_data(self.derived()))
+        """Every field as JSON data (:func:`solvers.json_data.jsonable`; the constraint rows
+        only ``with_constraints``), then :meth:`derived`."""
+        d = jsonable(self, rows=with_constraints)
+        d.update(jsonable(self.derived()))
         return d
 
     def to_json(self, **kw) -> str:
@@ -129,25 +128,3 @@ def without_optimum(result: "DesignResult", config) -> "DesignResult":
     return replace(result, success=False, status=NO_OPTIMUM,
                    message=f"{reason}; the solver's answer, a point of the box: {result.message}",
                    extra={**result.extra, "box_optimum": result.success})
-
-
-def json_data(obj, with_rows: bool = True):
-    """``obj`` as JSON data in one pass: a dataclass as the dict of its fields (a field marked
-    :data:`SOLVER_ROWS` left out unless ``with_rows``, at any depth), dicts as dicts, lists,
-    tuples and arrays as lists, numpy numbers as Python's, and NaN and inf as None (JSON has
-    neither). The same data as ``dataclasses.asdict`` with the rows popped after, without
-    its deep copy of every field, the rows it then drops included."""
-    if isinstance(obj, (np.floating, float)):  # first: most of a result's numbers
-        return float(obj) if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: json_data(v, with_rows) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [json_data(v, with_rows) for v in obj]
-    if isinstance(obj, np.integer):
-        return int(obj)
-    if isinstance(obj, np.ndarray):
-        return json_data(obj.tolist(), with_rows)
-    if is_dataclass(obj) and not isinstance(obj, type):
-        return {f.name: json_data(getattr(obj, f.name), with_rows) for f in fields(obj)
-                if with_rows or not f.metadata.get(SOLVER_ROWS)}
-    return obj

@@ -17,7 +17,7 @@ import tempfile
 import zipfile
 from pathlib import Path
 
-from ..engine.json_data import jsonable
+from solvers.json_data import jsonable
 from ..reporting.csv_tables import csv_text
 from .bom import BOM_COLUMNS, bom_rows, csv_rows
 from .clearance import extent

@@ -10,7 +10,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from solvers.atomic import write_text
-from ..engine.json_data import jsonable
+from solvers.json_data import jsonable
 from ..engine.provenance import versions
 from ..reporting import csv_tables, latex
 from .. import engine

@@ -15,7 +15,7 @@ import numpy as np
 from formulation.paper_values import PAPER_LENGTHS_MM
 
 from solvers.atomic import write_text
-from ..engine.json_data import jsonable
+from solvers.json_data import jsonable
 from ..engine.provenance import versions
 from ..reporting.csv_tables import csv_text as csv_text_of
 from ..reporting import figures, latex

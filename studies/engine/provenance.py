@@ -165,7 +165,7 @@ def config_digest(config, leave_out=()) -> str:
 def settings_digest(settings) -> str:
     """sha256 (16 hex digits) of JSON-ready settings (a dict of a config's fields): the key a
     record carries so that a rerun reuses it only under the same settings."""
-    from .json_data import jsonable
+    from solvers.json_data import jsonable
 
     return hashlib.sha256(json.dumps(jsonable(settings), sort_keys=True).encode()).hexdigest()[:16]
 

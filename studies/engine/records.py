@@ -10,7 +10,7 @@ from pathlib import Path
 
 from solvers.atomic import write_text
 from .provenance import versions
-from .json_data import jsonable
+from solvers.json_data import jsonable
 
 RECORDS_DIR = "records"
 

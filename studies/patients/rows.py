@@ -24,7 +24,7 @@ from formulation.stress import LINKS
 from formulation.time_ratio import stroke_times, stroke_times_mm
 
 from ..reporting.csv_tables import write_csv
-from ..engine.json_data import jsonable
+from solvers.json_data import jsonable
 
 CHECK_POINTS = 3600  # crank angles of the check (0.1 deg)
 REDESIGN_STARTS = 4

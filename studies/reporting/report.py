@@ -22,7 +22,7 @@ from pathlib import Path
 
 
 from solvers.atomic import write_text
-from ..engine.json_data import jsonable
+from solvers.json_data import jsonable
 from .latex import escape
 
 PDFLATEX_ARGS = ("-interaction=nonstopmode", "-halt-on-error", "-file-line-error")

@@ -40,7 +40,7 @@ from .. import engine
 from ..command import Option, cli
 from ..nlp_solvers import process_solvers
 from ..engine.provenance import WHERE_CASES_RUN, settings_digest
-from ..engine.json_data import jsonable
+from solvers.json_data import jsonable
 from ..validate import finite_float
 
 PAPER_SOLVERS = ("de-paper-printed", "de-paper-intended")

@@ -9,7 +9,7 @@ import time
 
 from .. import engine
 from ..command import Command
-from ..engine.json_data import jsonable
+from solvers.json_data import jsonable
 from . import PAPER_SOLVERS, RobustnessConfig, run_study
 from .outputs import write_outputs
 from .summary import aggregate

@@ -14,7 +14,7 @@ from solvers.registry import NLP_SOLVERS  # ipopt, sqp, ipopt-exchange, sqp-exch
 
 from solvers.atomic import write_text
 from ..reporting.csv_tables import csv_text as csv_text_of
-from ..engine.json_data import jsonable
+from solvers.json_data import jsonable
 from . import DE_GENERATOR, SHAPE_GROUND_MM, RobustnessConfig, Variant, plan, run_study
 from .summary import aggregate, percent_text, row_key
 

@@ -60,7 +60,7 @@ from formulation.sensitivity import design_sensitivity, exact_per_link_budget, t
 from .. import engine
 from ..command import Arguments, Option, cli
 from ..design_options import add_lengths_argument, add_load_arguments, design_from_args
-from ..engine.json_data import jsonable
+from solvers.json_data import jsonable
 from ..engine.provenance import config_digest
 from ..validate import MAX_SEED, check_count, check_range, finite_float
 from .sampling import (LINK_NAMES, MAX_TOLERANCE_MM, TORQUE_POINTS, first_order, fo_std,

@@ -204,7 +204,7 @@ def fine_objectives(lengths_mm, config: TradeoffConfig) -> dict:
 def result_fields(result, names) -> dict:
     """The named fields of a DesignResult, JSON-ready (without ``to_dict``'s deep copy of the
     multipliers and every row, which a front point does not keep)."""
-    from ..engine.json_data import jsonable
+    from solvers.json_data import jsonable
 
     return {n: jsonable(getattr(result, n)) for n in names}
 

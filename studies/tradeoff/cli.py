@@ -10,7 +10,7 @@ import time
 
 from .. import engine
 from ..command import Command
-from ..engine.json_data import jsonable
+from solvers.json_data import jsonable
 from . import TradeoffConfig, run_study
 from .outputs import has_front, summarise, write_outputs
 

@@ -10,7 +10,7 @@ import math
 from pathlib import Path
 
 from solvers.atomic import write_text
-from ..engine.json_data import jsonable
+from solvers.json_data import jsonable
 from ..engine.provenance import code_version, versions
 from ..reporting import latex
 from ..reporting.csv_tables import write_csv

@@ -13,7 +13,7 @@ import pandas as pd
 import pytest
 
 from studies.engine import comparable
-from studies.engine.json_data import jsonable
+from solvers.json_data import jsonable
 
 import ankle_design as ad
 import ankle_design.api

@@ -28,7 +28,7 @@ from noop_study import NoopConfig
 from solvers.atomic import PARTIAL_MARK, atomic_path, write_text
 from studies import engine
 from studies.engine import provenance
-from studies.engine.json_data import jsonable
+from solvers.json_data import jsonable
 
 STUDY = __name__  # the engine imports this module as the study
 

@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
-from studies.engine.json_data import jsonable
+from solvers.json_data import jsonable
 
 
 def element_by_element(value):

@@ -15,7 +15,7 @@ import pytest
 
 from studies.reporting import latex
 from solvers.atomic import atomic_path, write_text
-from studies.engine.json_data import jsonable
+from solvers.json_data import jsonable
 from studies.reporting.report import render_report, write_summary
 
 GOLDEN = Path(__file__).resolve().parents[1] / "golden"
