@@ -160,11 +160,9 @@ class Batch:
         self._client = self._pool = None
         self._closed = False
         self._lock = threading.Lock()
-        self._pending = 0
-        self._collected = threading.Event()  # every submitted task's results written
         live = self._live
         self._run_pending = [0] * len(live)  # per live study: its tasks not yet collected
-        self._run_collected = [threading.Event() for _ in live]
+        self._run_collected = [threading.Event() for _ in live]  # and then: its results written
         from tqdm import tqdm  # here: importing the engine stays light (tests/project/test_startup.py)
 
         self._bar = tqdm(total=sum(len(r.cases) for r in live), initial=sum(len(r.records) for r in live),
@@ -181,7 +179,6 @@ class Batch:
             elif n_todo:
                 self._client, self._pool, workers = open_pool(executor, n_todo)
                 tasks = _tasks(live, workers)
-                self._pending = len(tasks)
                 for k, _ in tasks:
                     self._run_pending[k] += 1
                 for k, cases in tasks:
@@ -192,8 +189,6 @@ class Batch:
             self.cancel()
             raise
         finally:
-            if not self._futures:
-                self._collected.set()
             for k, event in enumerate(self._run_collected):
                 if self._run_pending[k] == 0 or not self._futures:
                     event.set()
@@ -218,12 +213,9 @@ class Batch:
             self._errors.append(exc)
         finally:
             with self._lock:
-                self._pending -= 1
                 self._run_pending[k] -= 1
                 if self._run_pending[k] <= 0:
                     self._run_collected[k].set()
-                if self._pending <= 0:
-                    self._collected.set()
 
     def cancel(self, wait: bool = False) -> None:
         """Drop the cases not yet started (the running ones finish); idempotent."""
@@ -246,13 +238,7 @@ class Batch:
         worker raised."""
         run = self.runs[index]
         if isinstance(run, _Run):
-            event = self._run_collected[self._live.index(run)]
-            try:
-                while not event.wait(timeout=1.0):
-                    pass
-            except BaseException:
-                self.cancel(wait=True)
-                raise
+            self._wait([self._run_collected[self._live.index(run)]])
         if self._errors:
             raise self._errors[0]
         return self._outcome(index)
@@ -260,16 +246,22 @@ class Batch:
     def outcomes(self) -> list:
         """Wait for every case; each study's :class:`Outcome` (or the exception that stopped
         it from starting), in the order given. Raises what a worker raised."""
-        try:
-            while not self._collected.wait(timeout=1.0):
-                pass
-        except BaseException:
-            self.cancel(wait=True)
-            raise
+        self._wait(self._run_collected)
         self.cancel(wait=True)
         if self._errors:
             raise self._errors[0]
         return [self._outcome(i) for i in range(len(self.runs))]
+
+    def _wait(self, events) -> None:
+        """Until each of ``events`` is set (in steps of a second, so that Ctrl-C is heard);
+        an interruption cancels what has not started."""
+        try:
+            for event in events:
+                while not event.wait(timeout=1.0):
+                    pass
+        except BaseException:
+            self.cancel(wait=True)
+            raise
 
     def _outcome(self, index: int):
         run, reused = self.runs[index], self._reused[index]
