@@ -30,7 +30,7 @@ from formulation.design import MIN_CRANK_HOLE_SPACING_MM
 
 from .. import engine
 from ..command import Command, Option, cli, nested
-from ..validate import finite_float
+from ..validate import check_count, finite_float
 from . import settings
 from .study import AccommodationConfig
 from .uncertainty import UncertaintyConfig
@@ -66,8 +66,7 @@ class AccommodationRequest(AccommodationConfig):
         super().__post_init__()
         k = self.optimize_settings
         if k is not None:
-            if isinstance(k, bool) or not isinstance(k, int) or not 1 <= k <= MAX_OPTIMIZED_SETTINGS:
-                raise ValueError(f"optimize_settings = {k!r}: expected a whole number in 1..{MAX_OPTIMIZED_SETTINGS}")
+            check_count("optimize_settings", k, 1, MAX_OPTIMIZED_SETTINGS)
             if len(self.settings_mm) != 1:
                 raise ValueError(f"optimize_settings = {k!r}: expected a device of one setting, whose common "
                                  f"linkage the optimiser sets (settings_mm has {len(self.settings_mm)})")

@@ -18,7 +18,7 @@ from formulation.grashof import require_crank_rocker
 from formulation.paper_values import PAPER_LENGTHS_MM
 
 from ..command import Command, Option, cli
-from ..validate import FieldError, UsageError, finite_float, naming
+from ..validate import FieldError, UsageError, check_count, finite_float, naming
 from . import MAX_SETTINGS, BuildConfig, build
 
 SOURCES = ("an `optimize --json` result, a cohort_device.json (`patients --settings-deg ... --out DIR`) or an "
@@ -163,8 +163,7 @@ class BuildRequest(BuildConfig):
         super().__post_init__()
         k = self.settings_count
         if k is not None:
-            if isinstance(k, bool) or not isinstance(k, int) or not 1 <= k <= MAX_SETTINGS:
-                raise ValueError(f"settings_count = {k!r}: expected a whole number in 1..{MAX_SETTINGS}")
+            check_count("settings_count", k, 1, MAX_SETTINGS)
             if self.from_json is None:
                 raise FieldError(f"settings_count = {k!r}: only with from_json, an `accommodation "
                                  "--optimize-settings` result", "settings_count",
